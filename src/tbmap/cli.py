@@ -15,7 +15,7 @@ from pathlib import Path
 
 from tbmap import __version__
 from tbmap.belief import MassFunction, conjunctive
-from tbmap.errors import TbmapError
+from tbmap.errors import ScenarioError, TbmapError
 
 __all__ = ["build_parser", "main"]
 
@@ -57,6 +57,74 @@ def _add_belief_commands(sub: argparse._SubParsersAction[argparse.ArgumentParser
 # --- simulation (tbmap.sim) -------------------------------------------------------------
 
 
+def _cmd_scenario_show(args: argparse.Namespace) -> int:
+    from tbmap.sim import load_scenario
+    from tbmap.sim.drawing import draw_scenario, format_pattern_grid
+
+    scenario = load_scenario(args.file)
+    n_rows, n_cols = scenario.grid.shape
+    print(f"{scenario.name}: {n_rows} x {n_cols} cells of {scenario.grid.cell_m:g} m")
+    print(f"route: {len(scenario.route)} cells; team of {scenario.robots.count}")
+    print("cells (type letter of the ground-truth pattern; lower case on the route):")
+    print(format_pattern_grid(scenario))
+    places: list[str] = []
+    for name in scenario.route_patterns:
+        if name is not None and (not places or places[-1] != name):
+            places.append(name)
+    print("places along the route: " + " -> ".join(places))
+    if args.out:
+        print(f"wrote {draw_scenario(scenario, args.out)}")
+    return 0
+
+
+def _cmd_simulate(args: argparse.Namespace) -> int:
+    from tbmap.sim import load_scenario, run_simulation, save_run
+    from tbmap.sim.drawing import draw_readings
+
+    scenario = load_scenario(args.file)
+    if args.robots is not None and not 1 <= args.robots <= 64:
+        msg = f"--robots must be in [1, 64], got {args.robots}"
+        raise ScenarioError(msg)
+    run = run_simulation(scenario, seed=args.seed, robots=args.robots, noise=not args.no_noise)
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    stem = scenario.name
+    run_path = save_run(run, out / f"{stem}.npz")
+    picture = draw_readings(run, out / f"{stem}-readings.png")
+    scanning = run.mode == 2
+    scans = int(scanning[0]) + int((scanning[1:] & ~scanning[:-1]).sum())
+    print(
+        f"{stem}: {len(run)} cycles ({run.time_s[-1] + scenario.robots.cycle_s:.1f} s), "
+        f"{run.robots} robots, {scans} 360-degree scans, seed {args.seed}, "
+        f"noise {'off' if args.no_noise else 'on'}"
+    )
+    print(f"wrote {run_path}")
+    print(f"wrote {picture}")
+    return 0
+
+
+def _add_sim_commands(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    scenario = sub.add_parser("scenario", help="inspect scenario files")
+    scenario_sub = scenario.add_subparsers(
+        dest="scenario_command", required=True, metavar="COMMAND"
+    )
+    show = scenario_sub.add_parser(
+        "show", help="print a scenario's map, patterns and route; draw them with --out"
+    )
+    show.add_argument("file", metavar="FILE", help="scenario TOML file")
+    show.add_argument("--out", metavar="PNG", help="write a picture of the scenario")
+    show.set_defaults(handler=_cmd_scenario_show)
+    simulate = sub.add_parser(
+        "simulate", help="run a scenario; write the run (.npz) and a picture of its readings"
+    )
+    simulate.add_argument("file", metavar="FILE", help="scenario TOML file")
+    simulate.add_argument("--out", metavar="DIR", required=True, help="output directory")
+    simulate.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    simulate.add_argument("--robots", type=int, metavar="N", help="team size (default: file's)")
+    simulate.add_argument("--no-noise", action="store_true", help="exact sensing")
+    simulate.set_defaults(handler=_cmd_simulate)
+
+
 # --- perception (tbmap.perception) ------------------------------------------------------
 
 
@@ -87,6 +155,7 @@ def build_parser() -> argparse.ArgumentParser:
     _add_belief_commands(sub)
     # patterns and evidence
     # simulation
+    _add_sim_commands(sub)
     # perception
     # fusion
     # experiments
