@@ -247,3 +247,18 @@ def test_slow_robots_have_more_cycles() -> None:
     scenario = load_scenario(SCENARIOS / "paper-3-l-turn.toml")
     slow = dataclasses.replace(scenario, robots=RobotsConfig(speed_m_s=0.3))
     assert len(run_simulation(slow, noise=False)) < len(run_simulation(scenario, noise=False))
+
+
+def test_turn_windows_and_cycle_lookup(paper1_run: SimulationRun) -> None:
+    turns = paper1_run.turns()
+    starts = _scan_starts(paper1_run)
+    assert [start for start, _ in turns] == pytest.approx([paper1_run.time_s[c] for c in starts])
+    assert all(stop - start == pytest.approx(8.0) for start, stop in turns)
+    start, stop = turns[0]
+    scans = paper1_run.scans_of(0, start_s=start, stop_s=stop)
+    assert len(scans) == 200
+    assert paper1_run.cycle_at(start + 0.05) == starts[0]
+    assert paper1_run.cycle_at(-5.0) == 0
+    assert paper1_run.cycle_at(1e9) == len(paper1_run) - 1
+    with pytest.raises(ScanError, match="robot must be in"):
+        paper1_run.scans_of(2)

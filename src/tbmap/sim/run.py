@@ -302,6 +302,25 @@ class SimulationRun:
             )
         return out
 
+    def cycle_at(self, time_s: float) -> int:
+        """Return the index of the cycle that holds ``time_s`` (clamped to the run)."""
+        index = int(np.searchsorted(self.time_s, time_s, side="right")) - 1
+        return min(max(index, 0), len(self) - 1)
+
+    def turns(self) -> list[tuple[float, float]]:
+        """Return the (start_s, stop_s) of every 360-degree scan, in order.
+
+        ``stop_s`` is the end of the scan's last cycle; the scans of robot i in a turn
+        are ``scans_of(i, start_s=start_s, stop_s=stop_s)``.
+        """
+        scanning = np.concatenate([[False], np.asarray(self.mode) == SCAN, [False]])
+        edges = np.flatnonzero(scanning[1:] != scanning[:-1])
+        cycle = float(self.time_s[1] - self.time_s[0]) if len(self) > 1 else 0.0
+        return [
+            (float(self.time_s[a]), float(self.time_s[b - 1]) + cycle)
+            for a, b in zip(edges[::2], edges[1::2], strict=True)
+        ]
+
     def save(self, path: str | Path) -> Path:
         """Write the run to ``path`` (``.npz``); see :func:`save_run`."""
         return save_run(self, path)
@@ -448,28 +467,41 @@ class _Engine:
             ranges, valid, occluded = self.sense(positions, headings)
             obstacle, side, side_ok = self.signals(ranges, valid, occluded)
             trigger = np.zeros(stop - first, dtype=np.int8)
+            driving = np.all(mode == DRIVE, axis=1).tolist()
+            threshold = self.robots.discontinuity_m
+            jumps = np.zeros(stop - first, dtype=bool)
+            jumps[1:] = np.any(
+                (np.abs(side[1:] - side[:-1]) > threshold) & side_ok[1:] & side_ok[:-1], axis=(1, 2)
+            )
+            if reference is not None:
+                jumps[0] = bool(
+                    np.any((np.abs(side[0] - reference[0]) > threshold) & side_ok[0] & reference[1])
+                )
+            jump_list = jumps.tolist()
+            obstacle_list = obstacle.tolist()
+            ends = end_distance.tolist()
+            have_reference = reference is not None
             fired = -1
             for k in range(stop - first):
-                if not np.all(mode[k] == DRIVE):
-                    reference = None
+                if not driving[k]:
+                    have_reference = False
                     continue
-                s_end = float(end_distance[k])
+                s_end = ends[k]
                 armed = s_end >= rearm_at
-                fire = bool(armed and obstacle[k])
+                fire = bool(armed and obstacle_list[k])
                 if fire:
                     trigger[k] = 1
-                elif armed and pending is None and reference is not None:
-                    ok = side_ok[k] & reference[1]
-                    jump = np.abs(side[k] - reference[0]) > self.robots.discontinuity_m
-                    if np.any(jump & ok):
-                        trigger[k] = 2
-                        pending = s_end + self.robots.opening_advance_m
-                reference = (side[k], side_ok[k])
+                elif armed and pending is None and have_reference and jump_list[k]:
+                    trigger[k] = 2
+                    pending = s_end + self.robots.opening_advance_m
+                have_reference = True
                 if pending is not None and (s_end >= pending - 1e-9 or not next_drive[k]):
                     fire = True
                 if fire:
                     fired = k
                     break
+            k_last = (stop - first - 1) if fired < 0 else fired
+            reference = (side[k_last], side_ok[k_last]) if have_reference else None
             last = stop - first if fired < 0 else fired + 1
             yield self.emit(
                 positions[:last],
