@@ -29,7 +29,7 @@ from tbmap.sim.raycast import cast_rays_loop
 SCENARIO = Path(__file__).resolve().parents[1] / "scenarios" / "office-loop.toml"
 
 
-def _median_time(function: Callable[[], object], repeats: int) -> float:
+def _median_time(function: Callable[..., object], repeats: int) -> float:
     times = []
     for _ in range(repeats):
         start = time.perf_counter()
@@ -75,17 +75,19 @@ def run(quick: bool) -> None:
     scenario = load_scenario(SCENARIO)
     repeats = 3 if quick else 7
     naive_cycles = 40 if quick else 150
-    print(f"scenario {SCENARIO.name}; medians of {repeats} runs (baseline: 1 run of "
-          f"{naive_cycles} cycles)\n")
+    print(
+        f"scenario {SCENARIO.name}; medians of {repeats} runs (baseline: 1 run of "
+        f"{naive_cycles} cycles)\n"
+    )
     header = f"{'case':<34}{'robots':>7}{'cycles':>8}{'robot-cycles/s':>16}{'vs baseline':>13}"
     print(header)
     print("-" * len(header))
     for robots in (2, 4):
         whole = run_simulation(scenario, seed=0, robots=robots)
         cycles = len(whole)
-        engine = _median_time(lambda: run_simulation(scenario, seed=0, robots=robots), repeats)
+        engine = _median_time(lambda n=robots: run_simulation(scenario, seed=0, robots=n), repeats)
         records = _median_time(
-            lambda: sum(1 for _ in simulate(scenario, seed=0, robots=robots)),
+            lambda n=robots: sum(1 for _ in simulate(scenario, seed=0, robots=n)),
             max(1, repeats // 2),
         )
         start = time.perf_counter()
@@ -98,6 +100,7 @@ def run(quick: bool) -> None:
         }
         for name, rate in rates.items():
             shown_cycles = naive_cycles if name.startswith("baseline") else cycles
-            print(f"{name:<34}{robots:>7}{shown_cycles:>8}{rate:>16,.0f}"
-                  f"{rate / naive_rate:>12.1f}x")
+            print(
+                f"{name:<34}{robots:>7}{shown_cycles:>8}{rate:>16,.0f}{rate / naive_rate:>12.1f}x"
+            )
     print("\ntarget: >= 20,000 robot-cycles/s for run_simulation on one core")
