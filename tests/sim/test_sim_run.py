@@ -262,3 +262,13 @@ def test_turn_windows_and_cycle_lookup(paper1_run: SimulationRun) -> None:
     assert paper1_run.cycle_at(1e9) == len(paper1_run) - 1
     with pytest.raises(ScanError, match="robot must be in"):
         paper1_run.scans_of(2)
+
+
+@pytest.mark.parametrize("robots", [1, 2, 4])
+def test_office_loop_scans_once_at_every_place(robots: int) -> None:
+    scenario = load_scenario(SCENARIOS / "office-loop.toml")
+    run = run_simulation(scenario, seed=0, robots=robots)
+    scanned = [str(run.truth[c]) for c in _scan_starts(run)]
+    names = scenario.route_patterns
+    places = [p for i, p in enumerate(names) if p and (i == 0 or names[i - 1] != p)]
+    assert scanned == [p for p in places if not p.startswith("O")]

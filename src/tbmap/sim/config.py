@@ -101,7 +101,8 @@ class RobotsConfig:
         Turn rule: a reading on the direction of travel closer than this stops the team
         (0.8 m).
     discontinuity_m : float
-        Turn rule: a jump larger than this between consecutive lateral readings (0.5 m).
+        Turn rule: a lateral reading growing by more than this from one cycle to the next
+        (0.5 m).
     opening_advance_m : float
         After a lateral discontinuity the team drives this much further before it stops,
         so that it turns in the opening rather than at its edge (0.75 m, half a cell;

@@ -9,12 +9,14 @@ scans:
   whose median reading over the cycle is below ``obstacle_ahead_m`` stops the team at
   the end of the cycle;
 - *lateral discontinuity*: a non-occluded ray within 20 degrees of either side whose
-  cycle median (no return counted as ``max_range_m``) jumps by more than
-  ``discontinuity_m`` from the previous driving cycle's median; the team stops after
-  driving ``opening_advance_m`` more (or at the end of the leg, if sooner);
-- *debounce*: after a scan the rule sleeps until the team has driven ``rearm_m``, and the
-  lateral reference restarts after every scan and pivot. Medians over a cycle's samples
-  ignore single outliers.
+  cycle median (no return counted as ``max_range_m``) jumps up by more than
+  ``discontinuity_m`` from the previous driving cycle's median (the side wall drops
+  away: an opening begins); the team stops after driving ``opening_advance_m`` more (or
+  at the end of the leg, if sooner);
+- *debounce*: after a scan the rule sleeps until the team has driven ``rearm_m``; the
+  lateral reference restarts after every scan and pivot; a jump down (the wall coming
+  back at the far side of an opening, the same feature) never fires; medians over a
+  cycle's samples ignore single outliers.
 
 Then every robot turns 360 degrees in place, counter-clockwise, at ``turn_rate_deg_s``
 (whole cycles), and the team goes on.
@@ -471,11 +473,11 @@ class _Engine:
             threshold = self.robots.discontinuity_m
             jumps = np.zeros(stop - first, dtype=bool)
             jumps[1:] = np.any(
-                (np.abs(side[1:] - side[:-1]) > threshold) & side_ok[1:] & side_ok[:-1], axis=(1, 2)
+                (side[1:] - side[:-1] > threshold) & side_ok[1:] & side_ok[:-1], axis=(1, 2)
             )
             if reference is not None:
                 jumps[0] = bool(
-                    np.any((np.abs(side[0] - reference[0]) > threshold) & side_ok[0] & reference[1])
+                    np.any((side[0] - reference[0] > threshold) & side_ok[0] & reference[1])
                 )
             jump_list = jumps.tolist()
             obstacle_list = obstacle.tolist()
