@@ -18,9 +18,12 @@ def main(argv: list[str] | None = None) -> int:
         if info.name.startswith("bench_")
     )
     parser = argparse.ArgumentParser(prog="python -m benchmarks", description=__doc__)
-    parser.add_argument("names", nargs="*", choices=[*available, []], metavar="NAME")
+    parser.add_argument("names", nargs="*", metavar="NAME", help=f"one of {available}")
     parser.add_argument("--quick", action="store_true", help="fewer repetitions")
     args = parser.parse_args(argv)
+    unknown = sorted(set(args.names) - set(available))
+    if unknown:
+        parser.error(f"unknown benchmark(s) {unknown}; available: {available}")
     for name in args.names or available:
         module = importlib.import_module(f"benchmarks.bench_{name}")
         print(f"\n## {name}\n", flush=True)
