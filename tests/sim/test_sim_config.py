@@ -197,3 +197,13 @@ def test_configs_validate_when_built_directly() -> None:
         EvidenceConfig(zeta=2.0)
     with pytest.raises(ScenarioError, match="range_m: must be in"):
         FusionConfig(graph="disk", range_m=-1.0)
+
+
+def test_a_formation_too_big_for_the_corridor_is_refused(tmp_path: Path) -> None:
+    path = _write(tmp_path, GOOD + "[robots]\ncount = 16\n")
+    with pytest.raises(ScenarioError, match=r"bad\.toml: robots\.count: a formation of 16"):
+        load_scenario(path)
+    scenario = parse_scenario(GOOD)
+    assert scenario.with_robots(8).robots.count == 8
+    with pytest.raises(ScenarioError, match="cannot pivot inside a corridor"):
+        scenario.with_robots(16)

@@ -272,3 +272,30 @@ def test_office_loop_scans_once_at_every_place(robots: int) -> None:
     names = scenario.route_patterns
     places = [p for i, p in enumerate(names) if p and (i == 0 or names[i - 1] != p)]
     assert scanned == [p for p in places if not p.startswith("O")]
+
+
+def test_route_turning_back_pivots_about_the_centroid() -> None:
+    grid = GridMap.from_text("######\n#....#\n######")
+    scenario = Scenario("back", grid, [(1, 2), (1, 3), (1, 2), (1, 1)])
+    run = run_simulation(scenario, noise=False)
+    pivoting = np.flatnonzero(np.asarray(run.mode) == 1)
+    assert pivoting.size == 20  # 180 degrees at 45 deg/s: 4 s
+    centre = np.asarray(grid.cell_centre(1, 3))
+    assert_allclose(run.centroid_m[pivoting], np.broadcast_to(centre, (20, 2)), atol=1e-9)
+    # Robots keep their distance from the centroid while the formation turns.
+    offsets = run.true_pose[pivoting, :, :, :2] - centre
+    assert_allclose(np.hypot(offsets[..., 0], offsets[..., 1]), 0.2, atol=1e-9)
+    # Counter-clockwise from east to west.
+    assert run.travel_heading_rad[pivoting[0] - 1] == pytest.approx(0.0)
+    assert abs(run.travel_heading_rad[pivoting[-1] + 1]) == pytest.approx(math.pi)
+    assert run.travel_heading_rad[pivoting[10]] == pytest.approx(math.pi / 2, abs=0.1)
+    # Driving west, robot 0 is now on the south side (the left of travel).
+    assert run.true_pose[-1, 0, 0, 1] < run.true_pose[-1, 0, 1, 1]
+
+
+def test_steps_are_immutable(paper1_run: SimulationRun) -> None:
+    step = paper1_run.step(0)
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        step.truth = "X:NESW"  # type: ignore[misc]
+    with pytest.raises(ValueError, match="read-only"):
+        step.scans[0][0].ranges_m[0] = 0.0

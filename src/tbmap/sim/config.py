@@ -18,6 +18,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from tbmap.errors import ScenarioError
 from tbmap.sim.grid import SIDE_STEPS, GridMap
 
@@ -349,6 +351,7 @@ class Scenario:
         route = tuple((int(r), int(c)) for r, c in self.route)
         object.__setattr__(self, "route", route)
         _check_route(self.grid, route)
+        _check_formation(self.robots, self.grid.cell_m)
 
     def with_robots(self, count: int) -> Scenario:
         """Return this scenario with a team of ``count`` robots (default mountings)."""
@@ -359,6 +362,20 @@ class Scenario:
     def route_patterns(self) -> tuple[str | None, ...]:
         """Ground-truth pattern of every route cell, in order."""
         return tuple(self.grid.pattern(r, c) for r, c in self.route)
+
+
+def _check_formation(robots: RobotsConfig, cell_m: float) -> None:
+    from tbmap.sim.team import formation_offsets  # team imports this module
+
+    offsets = formation_offsets(robots, cell_m=cell_m)
+    reach = float(np.hypot(offsets[:, 0], offsets[:, 1]).max()) + robots.radius_m
+    if reach > cell_m / 2:
+        raise _FieldError(
+            "robots.count",
+            f"a formation of {robots.count} robots {robots.spacing_m:g} m apart reaches "
+            f"{reach:.2f} m from its centroid, more than half a cell ({cell_m / 2:g} m): "
+            "it cannot pivot inside a corridor",
+        )
 
 
 def _check_route(grid: GridMap, route: tuple[tuple[int, int], ...]) -> None:
