@@ -207,3 +207,26 @@ def test_a_formation_too_big_for_the_corridor_is_refused(tmp_path: Path) -> None
     assert scenario.with_robots(8).robots.count == 8
     with pytest.raises(ScenarioError, match="cannot pivot inside a corridor"):
         scenario.with_robots(16)
+
+
+def test_to_toml_round_trips_every_table() -> None:
+    text = (
+        GOOD
+        + """
+[robots]
+count = 3
+mounting_offsets_deg = [90, 0, -90]
+odometry_drift_m_per_sqrt_m = 0.01
+[sensor]
+ray_angles_deg = [-60, 0, 60]
+[evidence]
+zeta_from_quality = true
+[fusion]
+graph = "disk"
+range_m = 2.5
+"""
+    )
+    scenario = parse_scenario(text, source="a.toml")
+    again = parse_scenario(scenario.to_toml(), source="a.toml")
+    assert again == scenario
+    assert parse_scenario(parse_scenario(GOOD).to_toml()) == parse_scenario(GOOD)

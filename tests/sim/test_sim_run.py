@@ -299,3 +299,10 @@ def test_steps_are_immutable(paper1_run: SimulationRun) -> None:
         step.truth = "X:NESW"  # type: ignore[misc]
     with pytest.raises(ValueError, match="read-only"):
         step.scans[0][0].ranges_m[0] = 0.0
+
+
+def test_a_run_remembers_a_changed_scenario(tmp_path: Path, paper1: Scenario) -> None:
+    robots = dataclasses.replace(paper1.robots, speed_m_s=0.3, count=3)
+    changed = dataclasses.replace(paper1, robots=robots)
+    loaded = load_run(save_run(run_simulation(changed, noise=False), tmp_path / "r.npz"))
+    assert loaded.scenario == changed

@@ -11,6 +11,7 @@ the file, the key and what is wrong.
 from __future__ import annotations
 
 import dataclasses
+import json
 import math
 import tomllib
 from collections.abc import Mapping
@@ -333,8 +334,6 @@ class Scenario:
         The tables, defaults filled in.
     source : str
         Where it was read from (a path, or ``"<string>"``).
-    text : str
-        The scenario's TOML text, kept so that a run file can rebuild it.
     """
 
     name: str
@@ -345,7 +344,6 @@ class Scenario:
     evidence: EvidenceConfig = field(default_factory=EvidenceConfig)
     fusion: FusionConfig = field(default_factory=FusionConfig)
     source: str = "<string>"
-    text: str = field(default="", repr=False, compare=False)
 
     def __post_init__(self) -> None:
         route = tuple((int(r), int(c)) for r, c in self.route)
@@ -358,10 +356,59 @@ class Scenario:
         robots = dataclasses.replace(self.robots, count=count, mounting_offsets_deg=None)
         return dataclasses.replace(self, robots=robots)
 
+    def to_toml(self) -> str:
+        """Return the scenario as TOML text that :func:`parse_scenario` reads back equal.
+
+        Tables list only the values that differ from the defaults.
+
+        Examples
+        --------
+        >>> s = parse_scenario('name = "c"\\nmap = "#...#"\\nroute = [[0, 1], [0, 2]]')
+        >>> parse_scenario(s.to_toml()) == s
+        True
+        >>> print(s.with_robots(3).to_toml().splitlines()[-2:])
+        ['[robots]', 'count = 3']
+        """
+        lines = [
+            f"name = {_toml_value(self.name)}",
+            f"cell = {_toml_value(self.grid.cell_m)}",
+            'map = """',
+            *self.grid.rows,
+            '"""',
+            "route = [" + ", ".join(f"[{r}, {c}]" for r, c in self.route) + "]",
+        ]
+        for table in _TABLES:
+            config = getattr(self, table)
+            default = type(config)()
+            changed = [
+                f.name
+                for f in dataclasses.fields(config)
+                if getattr(config, f.name) != getattr(default, f.name)
+                and getattr(config, f.name) is not None
+            ]
+            if changed:
+                lines.append("")
+                lines.append(f"[{table}]")
+                lines.extend(f"{key} = {_toml_value(getattr(config, key))}" for key in changed)
+        return "\n".join(lines) + "\n"
+
     @property
     def route_patterns(self) -> tuple[str | None, ...]:
         """Ground-truth pattern of every route cell, in order."""
         return tuple(self.grid.pattern(r, c) for r, c in self.route)
+
+
+def _toml_value(value: object) -> str:
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, int | float):
+        return repr(value)
+    if isinstance(value, str):
+        return json.dumps(value)
+    if isinstance(value, list | tuple):
+        return "[" + ", ".join(_toml_value(v) for v in value) + "]"
+    msg = f"cannot write {value!r} as TOML"  # pragma: no cover - configs hold no others
+    raise TypeError(msg)
 
 
 def _check_formation(robots: RobotsConfig, cell_m: float) -> None:
@@ -517,7 +564,6 @@ def parse_scenario(text: str, *, source: str = "<string>") -> Scenario:
             grid=grid,
             route=route,
             source=source,
-            text=text,
             **tables,
         )
     except _FieldError as exc:

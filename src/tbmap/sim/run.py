@@ -231,14 +231,12 @@ class SimulationRun:
 
     @property
     def scenario(self) -> Scenario:
-        """The scenario the run was made from (re-parsed from its text)."""
+        """The scenario the run was made from (re-parsed from the run's TOML text)."""
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
             scenario = parse_scenario(
                 self.metadata["scenario_text"], source=self.metadata["source"]
             )
-        if scenario.robots.count != self.robots:
-            scenario = scenario.with_robots(self.robots)
         return scenario
 
     def step(self, index: int) -> Step:
@@ -621,7 +619,7 @@ class _Engine:
         return {
             "format": _FORMAT,
             "version": _FORMAT_VERSION,
-            "scenario_text": self.scenario.text,
+            "scenario_text": self.scenario.to_toml(),
             "source": self.scenario.source,
             "name": self.scenario.name,
             "robots": self.n,
