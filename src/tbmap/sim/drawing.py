@@ -102,8 +102,12 @@ def draw_scenario(scenario: Scenario, path: str | Path) -> Path:
         axes.text(x, y + 0.42 * grid.cell_m, name, ha="center", va="top", fontsize=6, color=colour)
     xs, ys = _route_xy(scenario)
     axes.plot(xs, ys, color="tab:blue", linewidth=1.0, alpha=0.7, label="route")
-    axes.plot(xs[0], ys[0], marker="o", color="tab:blue", markersize=4)
-    axes.plot(xs[-1], ys[-1], marker="s", color="tab:blue", markersize=4)
+    axes.plot(
+        xs[0], ys[0], marker="o", color="tab:blue", markersize=4, linestyle="none", label="start"
+    )
+    axes.plot(
+        xs[-1], ys[-1], marker="s", color="tab:blue", markersize=4, linestyle="none", label="end"
+    )
     heading = math.atan2(ys[1] - ys[0], xs[1] - xs[0])
     offsets = formation_offsets(scenario.robots, cell_m=grid.cell_m)
     mounts = mounting_offsets(scenario.robots, cell_m=grid.cell_m)
@@ -114,7 +118,16 @@ def draw_scenario(scenario: Scenario, path: str | Path) -> Path:
         colour = _ROBOT_COLOURS[index % len(_ROBOT_COLOURS)]
         px = xs[0] + cos * ox - sin * oy
         py = ys[0] + sin * ox + cos * oy
-        axes.add_patch(Circle((px, py), radius, facecolor=colour, edgecolor="black", lw=0.5))
+        axes.add_patch(
+            Circle(
+                (px, py),
+                radius,
+                facecolor=colour,
+                edgecolor="black",
+                lw=0.5,
+                label=f"robot {index} (array axis: arrow)",
+            )
+        )
         for ray in rays:
             angle = heading + mount + ray
             reach = 0.35
