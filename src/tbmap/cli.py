@@ -88,13 +88,13 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     run = run_simulation(scenario, seed=args.seed, robots=args.robots, noise=not args.no_noise)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    stem = scenario.name
+    stem = Path(args.file).stem
     run_path = save_run(run, out / f"{stem}.npz")
     picture = draw_readings(run, out / f"{stem}-readings.png")
     scanning = run.mode == 2
     scans = int(scanning[0]) + int((scanning[1:] & ~scanning[:-1]).sum())
     print(
-        f"{stem}: {len(run)} cycles ({run.time_s[-1] + scenario.robots.cycle_s:.1f} s), "
+        f"{scenario.name}: {len(run)} cycles ({run.time_s[-1] + scenario.robots.cycle_s:.1f} s), "
         f"{run.robots} robots, {scans} 360-degree scans, seed {args.seed}, "
         f"noise {'off' if args.no_noise else 'on'}"
     )

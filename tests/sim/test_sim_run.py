@@ -174,6 +174,14 @@ def test_load_refuses_other_files(tmp_path: Path) -> None:
     np.savez(junk, x=np.zeros(3))
     with pytest.raises(ScanError, match="not a tbmap simulation run"):
         load_run(junk)
+    single = tmp_path / "single.npy"
+    np.save(single, np.zeros(3))
+    with pytest.raises(ScanError, match="a single array"):
+        load_run(single)
+    broken = tmp_path / "broken.npz"
+    broken.write_bytes(b"PK\x03\x04" + b"\x00" * 40)
+    with pytest.raises(ScanError, match="not a tbmap simulation run"):
+        load_run(broken)
     text = tmp_path / "text.npz"
     text.write_text("hello", encoding="utf-8")
     with pytest.raises(ScanError, match="not a tbmap simulation run"):

@@ -30,6 +30,7 @@ from __future__ import annotations
 import json
 import math
 import warnings
+import zipfile
 from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
@@ -216,6 +217,7 @@ class SimulationRun:
             array = np.array(getattr(self, name), copy=True)
             array.flags.writeable = False
             object.__setattr__(self, name, array)
+        object.__setattr__(self, "metadata", dict(self.metadata))
         shape = self.ranges_m.shape
         if len(shape) != 4 or self.valid.shape != shape or self.occluded.shape != shape:
             msg = f"run arrays have inconsistent shapes: ranges_m {shape}"
@@ -722,10 +724,15 @@ def load_run(path: str | Path) -> SimulationRun:
     """
     path = Path(path)
     try:
-        with np.load(path, allow_pickle=False) as data:
-            meta = json.loads(str(data["metadata"][()]))
-            arrays = {name: np.array(data[name]) for name in (*_ARRAYS, "angles_rad")}
-    except (OSError, ValueError, KeyError) as exc:
+        with path.open("rb") as handle:
+            data = np.load(handle, allow_pickle=False)
+            if not isinstance(data, np.lib.npyio.NpzFile):
+                msg = "a single array, not an .npz archive"
+                raise ValueError(msg)
+            with data:
+                meta = json.loads(str(data["metadata"][()]))
+                arrays = {name: np.array(data[name]) for name in (*_ARRAYS, "angles_rad")}
+    except (OSError, ValueError, KeyError, EOFError, zipfile.BadZipFile) as exc:
         msg = f"{path}: not a tbmap simulation run: {exc}"
         raise ScanError(msg) from exc
     if not isinstance(meta, dict) or meta.get("format") != _FORMAT:
