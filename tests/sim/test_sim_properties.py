@@ -19,9 +19,7 @@ def grids(draw: st.DrawFn) -> GridMap:
     cells = draw(st.lists(st.booleans(), min_size=rows * cols, max_size=rows * cols))
     if not any(cells):
         cells[0] = True
-    text = [
-        "".join("." if cells[r * cols + c] else "#" for c in range(cols)) for r in range(rows)
-    ]
+    text = ["".join("." if cells[r * cols + c] else "#" for c in range(cols)) for r in range(rows)]
     return GridMap(tuple(text), cell_m=draw(st.sampled_from([1.0, 1.5])))
 
 
