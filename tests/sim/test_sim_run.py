@@ -201,13 +201,22 @@ def test_compass_noise_and_exact_odometry(paper1_run: SimulationRun) -> None:
     assert np.abs(error[..., :2]).max() == 0.0
 
 
-def test_odometry_drift_grows_with_distance(paper1: Scenario) -> None:
-    robots = dataclasses.replace(paper1.robots, odometry_drift_m_per_sqrt_m=0.05)
-    run = run_simulation(dataclasses.replace(paper1, robots=robots), seed=2)
-    error = np.hypot(*np.moveaxis(run.believed_pose[..., :2] - run.true_pose[..., :2], -1, 0))
-    assert error[0, 0].max() < 0.01
-    assert error[-1, -1].mean() > error[len(run) // 10, 0].mean()
-    assert error.max() > 0.02
+def test_odometry_drift_grows_with_the_square_root_of_distance(paper1: Scenario) -> None:
+    drift = 0.05
+    robots = dataclasses.replace(paper1.robots, odometry_drift_m_per_sqrt_m=drift)
+    scenario = dataclasses.replace(paper1, robots=robots)
+    finals, early = [], []
+    for seed in range(40):
+        run = run_simulation(scenario, seed=seed)
+        error = run.believed_pose[..., :2] - run.true_pose[..., :2]  # (C, S, N, 2)
+        finals.append(error[-1, -1])
+        early.append(error[len(run) // 10, 0])
+        assert np.abs(error[0, 0]).max() < 0.01
+    path = run.true_pose[..., :2].reshape(-1, run.robots, 2)
+    travelled = np.hypot(*np.moveaxis(np.diff(path, axis=0), -1, 0)).sum(axis=0)  # (N,)
+    final_rms = np.sqrt((np.array(finals) ** 2).mean(axis=(0, 2)))  # per robot
+    assert_allclose(final_rms, drift * np.sqrt(travelled), rtol=0.25)
+    assert np.sqrt((np.array(early) ** 2).mean()) < 0.5 * final_rms.mean()
 
 
 def test_four_robots_go_in_ranks_and_mark_teammates(paper1: Scenario) -> None:

@@ -69,7 +69,7 @@ MODES = ("drive", "pivot", "scan")
 TRIGGERS = ("", "obstacle", "discontinuity")
 """Names of the turn rule's trigger codes: none, obstacle ahead, lateral discontinuity."""
 
-_CHUNK_CYCLES = 32
+_CHUNK_CYCLES = 64
 _RULE_TOLERANCE_RAD = math.radians(20.0)
 _FORMAT = "tbmap-sim-run"
 _FORMAT_VERSION = 1
