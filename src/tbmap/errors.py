@@ -8,6 +8,7 @@ exception that fits (``ValueError`` for bad values), so callers can catch either
 from __future__ import annotations
 
 __all__ = [
+    "EvidenceError",
     "FrameMismatchError",
     "InvalidFrameError",
     "InvalidMassError",
@@ -54,3 +55,7 @@ class ScanError(TbmapError, ValueError):
 
 class MessageError(TbmapError, ValueError):
     """A fusion message that is malformed, foreign or fails its checks."""
+
+
+class EvidenceError(TbmapError, ValueError):
+    """Bad evidence parameters (eta, zeta, quality) or observations that cannot be read."""
