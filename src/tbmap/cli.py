@@ -54,6 +54,171 @@ def _add_belief_commands(sub: argparse._SubParsersAction[argparse.ArgumentParser
 # --- patterns and evidence (tbmap.patterns, tbmap.evidence) ----------------------------
 
 
+def _format_table(header: Sequence[str], rows: Sequence[Sequence[str]]) -> str:
+    table = [list(header), *map(list, rows)]
+    widths = [max(len(row[i]) for row in table) for i in range(len(header))]
+    table.insert(1, ["-" * w for w in widths])
+    return "\n".join(
+        "  ".join(cell.ljust(w) for cell, w in zip(row, widths, strict=True)).rstrip()
+        for row in table
+    )
+
+
+def _cmd_patterns(args: argparse.Namespace) -> int:
+    from tbmap.patterns import default_library, load_library
+
+    library = default_library() if args.library is None else load_library(args.library)
+    frame = args.frame
+    rows = []
+    for name in library.frame(frame):
+        if frame == "oriented":
+            second = library.type_of(name)
+        else:
+            second = " ".join(library.orientations(name))
+        rows.append(
+            [
+                name,
+                second,
+                " ".join(library.labels(name, frame=frame)),
+                str(len(library.features(name, frame=frame))),
+                " ".join(library.pairs(name, frame=frame)),
+            ]
+        )
+    first, second = ("pattern", "type") if frame == "oriented" else ("type", "orientations")
+    print(_format_table([first, second, "labels", "|F|", "pair features"], rows))
+    return 0
+
+
+def _cmd_evidence(args: argparse.Namespace) -> int:
+    from tbmap.evidence import assign
+    from tbmap.patterns import load_library
+
+    labels = [label for item in args.labels for label in item.replace(",", " ").split()]
+    m = assign(
+        labels,
+        frame=args.frame,
+        eta=args.eta,
+        zeta=args.zeta,
+        quality=args.quality,
+        zeta_min=args.zeta_min,
+        zeta_max=args.zeta_max,
+        min_width_m=args.min_width_m,
+        library=None if args.library is None else load_library(args.library),
+    )
+    print(m.to_json(indent=2))
+    return 0
+
+
+def _cmd_fuse(args: argparse.Namespace) -> int:
+    import json
+
+    from tbmap.evidence import (
+        TeamDecision,
+        assign,
+        decide_joint,
+        decide_two_step,
+        observed_elements,
+    )
+    from tbmap.patterns import FrameName, load_library
+
+    robots = [[str(label) for label in observed_elements(text)] for text in args.robot]
+    library = None if args.library is None else load_library(args.library)
+
+    def evidence(observation: list[str], frame: FrameName) -> MassFunction:
+        return assign(
+            observation,
+            frame=frame,
+            eta=args.eta,
+            zeta=args.zeta,
+            quality=args.quality,
+            zeta_min=args.zeta_min,
+            zeta_max=args.zeta_max,
+            min_width_m=args.min_width_m,
+            library=library,
+        )
+
+    def decision(procedure: Callable[..., TeamDecision]) -> TeamDecision:
+        return procedure(
+            robots,
+            eta=args.eta,
+            zeta=args.zeta,
+            quality=args.quality,
+            zeta_min=args.zeta_min,
+            zeta_max=args.zeta_max,
+            min_width_m=args.min_width_m,
+            library=library,
+        )
+
+    masses = [evidence(labels, args.frame) for labels in robots]
+    combination = conjunctive(*masses)
+    joint = decision(decide_joint)
+    two_step = decision(decide_two_step)
+    if args.json:
+        out = {
+            "frame": args.frame,
+            "robots": [
+                {"labels": labels, "assignment": m.to_json_dict()}
+                for labels, m in zip(robots, masses, strict=True)
+            ],
+            "combination": combination.to_json_dict(),
+            "joint": joint.to_json_dict(),
+            "two_step": two_step.to_json_dict(),
+        }
+        print(json.dumps(out, indent=2))
+        return 0
+    print(f"frame: {args.frame}")
+    for i, (labels, m) in enumerate(zip(robots, masses, strict=True), start=1):
+        print(f"robot {i} [{' '.join(labels) or 'no features'}]: {m.format()}")
+    print(f"combination: {combination.format()}")
+    print(f"conflict: {combination.conflict:.4g}")
+    print(f"joint: {joint.summary()}")
+    print(f"two-step: {two_step.summary()}")
+    return 0
+
+
+def _add_evidence_options(parser: argparse.ArgumentParser) -> None:
+    from tbmap.evidence import DEFAULT_ETA, DEFAULT_ZETA, DEFAULT_ZETA_MAX, DEFAULT_ZETA_MIN
+    from tbmap.patterns import DEFAULT_MIN_WIDTH_M
+
+    parser.add_argument("--frame", choices=["oriented", "type"], default="oriented")
+    parser.add_argument("--eta", type=float, default=DEFAULT_ETA, help="mass of A (eq. 2)")
+    parser.add_argument("--zeta", type=float, default=DEFAULT_ZETA, help="mass of Omega")
+    parser.add_argument(
+        "--quality",
+        type=float,
+        default=None,
+        help="extraction quality in [0, 1]; when given, zeta follows it",
+    )
+    parser.add_argument("--zeta-min", type=float, default=DEFAULT_ZETA_MIN)
+    parser.add_argument("--zeta-max", type=float, default=DEFAULT_ZETA_MAX)
+    parser.add_argument("--min-width-m", type=float, default=DEFAULT_MIN_WIDTH_M)
+    parser.add_argument("--library", metavar="TOML", help="a pattern library of your own")
+
+
+def _add_patterns_commands(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    patterns = sub.add_parser("patterns", help="show the pattern library as a table")
+    patterns.add_argument("--frame", choices=["oriented", "type"], default="oriented")
+    patterns.add_argument("--library", metavar="TOML", help="a pattern library of your own")
+    patterns.set_defaults(handler=_cmd_patterns)
+    evidence = sub.add_parser("evidence", help="one robot's assignment (eq. 2-3) as JSON")
+    _add_evidence_options(evidence)
+    evidence.add_argument("labels", nargs="*", metavar="LABEL", help="atomic labels, e.g. W_N")
+    evidence.set_defaults(handler=_cmd_evidence)
+    fuse = sub.add_parser(
+        "fuse", help="combine robots' observations, decide jointly and in two steps"
+    )
+    _add_evidence_options(fuse)
+    fuse.add_argument(
+        "--robot",
+        action="append",
+        required=True,
+        metavar="LABELS",
+        help='one robot\'s labels, e.g. "C_SE C_SW" ("" for none); once per robot',
+    )
+    fuse.add_argument("--json", action="store_true", help="print JSON instead of text")
+    fuse.set_defaults(handler=_cmd_fuse)
+
+
 # --- simulation (tbmap.sim) -------------------------------------------------------------
 
 
@@ -86,6 +251,7 @@ def build_parser() -> argparse.ArgumentParser:
     # belief
     _add_belief_commands(sub)
     # patterns and evidence
+    _add_patterns_commands(sub)
     # simulation
     # perception
     # fusion

@@ -20,7 +20,7 @@ from __future__ import annotations
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 from types import MappingProxyType
-from typing import Literal
+from typing import Any, Literal
 
 from tbmap.belief import MassFunction, conjunctive, pignistic
 from tbmap.errors import FrameMismatchError
@@ -82,6 +82,23 @@ class Estimate:
     def ambiguous(self) -> bool:
         """Whether several elements tie at the top."""
         return len(self.top) > 1
+
+    def to_json_dict(self) -> dict[str, Any]:
+        """Return a JSON-ready summary (estimate, top, probability, ambiguous, conflict)."""
+        return {
+            "estimate": self.pattern,
+            "top": list(self.top),
+            "probability": self.probability,
+            "ambiguous": self.ambiguous,
+            "conflict": self.conflict,
+        }
+
+    def summary(self) -> str:
+        """Return a one-line text form, e.g. ``O:NS (BetP 0.9067, conflict 0)``."""
+        if not self.top:
+            return f"none (total conflict {self.conflict:.4g})"
+        shown = self.pattern or "ambiguous {" + ",".join(self.top) + "}"
+        return f"{shown} (BetP {self.probability:.4g}, conflict {self.conflict:.4g})"
 
 
 def decide(m: MassFunction, *, tie_tolerance: float = TIE_TOLERANCE) -> Estimate:
@@ -211,6 +228,34 @@ class TeamDecision:
     def conflict(self) -> float:
         """m(empty) of the oriented combination (of step 1's when step 2 did not run)."""
         return self.types.conflict if self.oriented is None else self.oriented.conflict
+
+    def to_json_dict(self) -> dict[str, Any]:
+        """Return a JSON-ready summary of both decisions and the conflicts (no masses)."""
+        return {
+            "procedure": self.procedure,
+            "oriented": None if self.oriented is None else self.oriented.to_json_dict(),
+            "type": self.types.to_json_dict(),
+            "type_ambiguous": self.type_ambiguous,
+            "conflict": self.conflict,
+            "orientation_conflict": dict(self.orientation_conflict),
+        }
+
+    def summary(self) -> str:
+        """Return a one-line text form of both decisions.
+
+        Examples
+        --------
+        >>> print(decide_two_step(["W_W", "W_E"]).summary().replace("; ", "\n"))
+        oriented O:NS (BetP 0.9017, conflict 0)
+        type ambiguous {O,T} (BetP 0.497, conflict 0)
+        orientation conflict: O 0, T 0.81
+        """
+        oriented = "not run" if self.oriented is None else self.oriented.summary()
+        text = f"oriented {oriented}; type {self.types.summary()}"
+        if self.orientation_conflict:
+            conflicts = ", ".join(f"{t} {c:.4g}" for t, c in self.orientation_conflict.items())
+            text += f"; orientation conflict: {conflicts}"
+        return text
 
 
 def _conflicts(

@@ -103,14 +103,24 @@ def _element(item: AtomicElement | str) -> AtomicElement:
     raise PatternError(msg)
 
 
+def _opposite_walls(a: AtomicElement, b: AtomicElement) -> bool:
+    return a.kind == "W" and b.kind == "W" and _relation(a.direction, b.direction) == "opposite"
+
+
 def _far_enough(a: AtomicElement, b: AtomicElement, min_width_m: float) -> bool:
     """Whether two elements may form a pair: opposite walls need ``min_width_m``."""
-    if a.kind != "W" or b.kind != "W" or _relation(a.direction, b.direction) != "opposite":
-        return True
-    if a.position_m is None or b.position_m is None:
+    if not _opposite_walls(a, b) or a.position_m is None or b.position_m is None:
         return True
     axis = 0 if a.direction in ("E", "W") else 1  # E/W walls are apart along x
     return abs(a.position_m[axis] - b.position_m[axis]) >= min_width_m
+
+
+def _meaningless(element: AtomicElement, others: list[AtomicElement], width: float) -> bool:
+    """A wall too close to an opposite wall, and far enough from none (paper Fig. 8)."""
+    opposite = [o for o in others if _opposite_walls(element, o)]
+    return any(not _far_enough(element, o, width) for o in opposite) and not any(
+        _far_enough(element, o, width) for o in opposite
+    )
 
 
 def relational_features(
@@ -125,8 +135,11 @@ def relational_features(
     relations hold for at least one pair of elements carrying them. The only geometric
     relation checked is the corridor width: two opposite walls form a pair only when
     their distance across (along x for ``W_E``/``W_W``, y for ``W_N``/``W_S``, from
-    ``position_m``) is at least ``min_width_m``. An element without a position, or a
-    plain label string, satisfies every relation. Repeated labels count once.
+    ``position_m``) is at least ``min_width_m``. A wall that is closer than that to an
+    opposite wall and far enough from none is a meaningless detection (two "parallel
+    segments which do not respect the minimum distance", paper section V, Fig. 8) and
+    gives no feature at all. An element without a position, or a plain label string,
+    satisfies every relation. Repeated labels count once.
 
     Parameters
     ----------
@@ -150,14 +163,17 @@ def relational_features(
     ['C', 'C+C:adjacent']
     >>> narrow = [AtomicElement("W_E", (0.2, 0.0)), AtomicElement("W_W", (-0.2, 0.0))]
     >>> sorted(relational_features(narrow))
-    ['W_E', 'W_W']
+    []
     """
     frame = check_frame_name(frame)
     width = float(min_width_m)
     if not width >= 0.0:
         msg = f"min_width_m must be >= 0, got {min_width_m!r}"
         raise PatternError(msg)
-    observed = [_element(item) for item in elements]
+    given = [_element(item) for item in elements]
+    observed = [
+        e for i, e in enumerate(given) if not _meaningless(e, given[:i] + given[i + 1 :], width)
+    ]
     features: set[str] = set()
     for element in observed:
         features.add(element.label if frame == "oriented" else element.kind)
