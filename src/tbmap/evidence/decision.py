@@ -245,7 +245,8 @@ class TeamDecision:
 
         Examples
         --------
-        >>> print(decide_two_step(["W_W", "W_E"]).summary().replace("; ", "\n"))
+        >>> for part in decide_two_step(["W_W", "W_E"]).summary().split("; "):
+        ...     print(part)
         oriented O:NS (BetP 0.9017, conflict 0)
         type ambiguous {O,T} (BetP 0.497, conflict 0)
         orientation conflict: O 0, T 0.81
