@@ -64,6 +64,11 @@ def test_a_wrong_convex_corner_in_a_corridor_gives_high_conflict() -> None:
     # Fig. 6, t2-t3: one robot erroneously detects a convex corner.
     m = conjunctive(assign("W_W", frame="type"), assign("V_NE", frame="type"))
     assert_allclose(m.conflict, 0.81)
+    assert_allclose(decide_two_step(["W_W", "V_NE"]).conflict, 0.81)  # step 1's
+    joint = decide_joint(["W_W", "V_NE"])
+    assert joint.oriented_mass is not None
+    assert_allclose(joint.conflict, joint.oriented_mass.conflict)
+    assert joint.conflict > 0.8
 
 
 def test_a_dead_end_is_l_or_d_by_type_and_d_after_step_two() -> None:

@@ -226,8 +226,15 @@ class TeamDecision:
 
     @property
     def conflict(self) -> float:
-        """m(empty) of the oriented combination (of step 1's when step 2 did not run)."""
-        return self.types.conflict if self.oriented is None else self.oriented.conflict
+        """m(empty) of the team's combination of its own assignments.
+
+        Joint: of the oriented combination. Two-step: of step 1's type-frame combination
+        (the robots' disagreement, as in the paper's Fig. 6); step 2's m(empty), the
+        disagreement on the candidates' orientations, is ``oriented.conflict``.
+        """
+        if self.procedure == "two-step" or self.oriented is None:
+            return self.types.conflict
+        return self.oriented.conflict
 
     def to_json_dict(self) -> dict[str, Any]:
         """Return a JSON-ready summary of both decisions and the conflicts (no masses)."""
