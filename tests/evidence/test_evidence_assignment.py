@@ -184,6 +184,9 @@ def test_step_two_needs_known_candidates() -> None:
         assign_step_two("W_W", [])
     with pytest.raises(PatternError, match="'Q' is not a type"):
         assign_step_two("W_W", ["Q"])
+    with pytest.raises(PatternError, match="'OT' is not a type"):
+        assign_step_two("W_W", "OT")  # one string is one type name
+    assert assign_step_two("W_W", "O") == assign_step_two("W_W", ["O"])
 
 
 def test_among_restricts_the_universe_and_rejects_strangers() -> None:

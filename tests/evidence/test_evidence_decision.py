@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import itertools
 from types import MappingProxyType
 
@@ -150,3 +151,14 @@ def test_two_step_and_joint_agree_and_are_right_on_every_noise_free_spread() -> 
         joint = decide_joint(robots)
         two_step = decide_two_step(robots)
         assert joint.oriented_estimate == two_step.oriented_estimate == truth, robots
+
+
+def test_estimates_and_team_decisions_are_immutable() -> None:
+    decision = decide_two_step(["W_W", "W_E"])
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        decision.types = decision.types  # type: ignore[misc]
+    assert decision.oriented is not None
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        decision.oriented.pattern = "T:NES"  # type: ignore[misc]
+    with pytest.raises(TypeError):
+        decision.orientation_conflict["T"] = 0.0  # type: ignore[index]

@@ -344,7 +344,8 @@ def assign_step_two(
     The result lives on the whole oriented frame, so robots' step-2 assignments combine
     with :func:`~tbmap.belief.conjunctive` whatever the candidates.
 
-    Parameters are those of :func:`assign`; ``candidates`` are type names.
+    Parameters are those of :func:`assign`; ``candidates`` are type names (a single
+    string is one type name).
 
     Examples
     --------
@@ -352,7 +353,7 @@ def assign_step_two(
     {O:NS,T:NES}=0.9;{O:NS,O:EW,T:NES,T:ESW,T:NSW,T:NEW}=0.1
     """
     library = default_library() if library is None else library
-    chosen = list(dict.fromkeys(candidates))
+    chosen = [candidates] if isinstance(candidates, str) else list(dict.fromkeys(candidates))
     if not chosen:
         msg = "step 2 needs at least one candidate type"
         raise EvidenceError(msg)

@@ -161,7 +161,7 @@ def orientation_conflict(
     --------
     >>> from tbmap.belief import conjunctive
     >>> from tbmap.evidence import assign_step_two
-    >>> m = conjunctive(assign_step_two("W_W", "OT"), assign_step_two("W_E", "OT"))
+    >>> m = conjunctive(*(assign_step_two(o, ("O", "T")) for o in ("W_W", "W_E")))
     >>> round(orientation_conflict(m, "T"), 6), orientation_conflict(m, "O")
     (0.81, 0.0)
     """

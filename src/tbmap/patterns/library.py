@@ -436,6 +436,17 @@ def parse_library(text: str, *, source: str = "<string>") -> PatternLibrary:
     PatternError
         On malformed TOML, unknown keys, bad names or labels, or a property (1) failure;
         the message starts with ``source``.
+
+    Examples
+    --------
+    >>> text = '[[pattern]]\\nname = "hall"\\ntype = "O"\\nlabels = ["W_E", "W_W"]'
+    >>> library = parse_library(text)
+    >>> library.frame("oriented"), library.compatible(["W_E"])
+    (Frame(['hall']), ('hall',))
+    >>> parse_library(text.replace("W_W", "W_Q"), source="mine.toml")
+    Traceback (most recent call last):
+    ...
+    tbmap.errors.PatternError: mine.toml: pattern[0]: pattern hall has unknown atomic labels W_Q;...
     """
     try:
         data = tomllib.loads(text)
