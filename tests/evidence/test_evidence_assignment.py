@@ -168,15 +168,19 @@ def test_unknown_labels_and_frames_raise_pattern_error() -> None:
         assign(["W_N"], frame="both")  # type: ignore[arg-type]
 
 
-def test_step_two_assigns_over_the_candidates_orientations_only() -> None:
+def test_step_two_assigns_on_a_frame_of_the_candidates_orientations_only() -> None:
     m = assign_step_two("W_W", ["O", "T"])
     universe = ("O:NS", "O:EW", "T:NES", "T:ESW", "T:NSW", "T:NEW")
-    assert m.frame == oriented_frame()
+    assert m.frame.elements == universe
     assert masses(m) == pytest.approx({("O:NS", "T:NES"): 0.9, universe: 0.1})
+    # The candidates' order does not matter: the library's order is kept.
+    assert assign_step_two("W_W", ["T", "O"]) == m
     assert masses(assign_step_two("W_W", ["O"])) == pytest.approx(
         {("O:NS",): 0.9, ("O:NS", "O:EW"): 0.1}
     )
     assert masses(assign_step_two("", ["D"])) == {("D:N", "D:E", "D:S", "D:W"): 1.0}
+    # A feature none of the candidates' orientations holds: vacuous on step 2's frame.
+    assert masses(assign_step_two("V_NE", ["O"])) == {("O:NS", "O:EW"): 1.0}
 
 
 def test_step_two_needs_known_candidates() -> None:
@@ -189,8 +193,9 @@ def test_step_two_needs_known_candidates() -> None:
     assert assign_step_two("W_W", "O") == assign_step_two("W_W", ["O"])
 
 
-def test_among_restricts_the_universe_and_rejects_strangers() -> None:
-    m = assign_features({"W"}, frame="type", among=["O", "D"])
+def test_among_restricts_the_frame_and_rejects_strangers() -> None:
+    m = assign_features({"W"}, frame="type", among=["D", "O"])
+    assert m.frame.elements == ("O", "D")
     assert masses(m) == pytest.approx({("O",): 0.9, ("O", "D"): 0.1})
     with pytest.raises(EvidenceError, match="not in the type frame"):
         assign_features({"W"}, frame="type", among=["Q"])
@@ -209,6 +214,8 @@ def test_coarsening_moves_each_set_to_its_types() -> None:
     assert_allclose(coarse[type_frame().full], 0.1)
     with pytest.raises(FrameMismatchError):
         coarsen_to_types(assign(["C_SE"], frame="type"))
+    step_two = coarsen_to_types(assign_step_two("W_W", ["O", "T"]))
+    assert masses(step_two) == pytest.approx({("O", "T"): 1.0})
 
 
 def test_assignments_are_immutable_values() -> None:

@@ -68,7 +68,7 @@ def test_orientation_conflict_is_the_same_before_or_after_combining() -> None:
     step2 = [assign_step_two(o, ("O", "T", "X")) for o in observations]
     combined = conjunctive(*step2)
     for type_name in ("O", "T", "X"):
-        condition = MassFunction.categorical(oriented_frame(), library.orientations(type_name))
+        condition = MassFunction.categorical(combined.frame, library.orientations(type_name))
         conditioned = conjunctive(*(conjunctive(m, condition) for m in step2))
         assert_allclose(orientation_conflict(combined, type_name), conditioned.conflict)
 
@@ -83,10 +83,21 @@ def test_the_deciding_halves_match_the_whole_procedures() -> None:
 
 
 def test_both_procedures_return_the_same_kind_of_result() -> None:
-    for decision in (decide_joint(["W_W", "W_E"]), decide_two_step(["W_W", "W_E"])):
+    joint, two_step = decide_joint(["W_W", "W_E"]), decide_two_step(["W_W", "W_E"])
+    assert joint.oriented_mass is not None
+    assert joint.oriented_mass.frame == oriented_frame()
+    assert two_step.oriented_mass is not None
+    # Step 2 runs on the candidates' orientations only: {O, T} has 6 of the 15.
+    assert two_step.oriented_mass.frame.elements == (
+        "O:NS",
+        "O:EW",
+        "T:NES",
+        "T:ESW",
+        "T:NSW",
+        "T:NEW",
+    )
+    for decision in (joint, two_step):
         assert decision.oriented_estimate == "O:NS"
-        assert decision.oriented_mass is not None
-        assert decision.oriented_mass.frame == oriented_frame()
         assert decision.type_mass.frame == type_frame()
         assert isinstance(decision.orientation_conflict, MappingProxyType)
         assert set(decision.to_json_dict()) == {

@@ -20,7 +20,7 @@ import math
 from collections.abc import Iterable, Sequence
 from typing import Literal, Protocol, TypeAlias
 
-from tbmap.belief import MassFunction
+from tbmap.belief import Frame, MassFunction
 from tbmap.errors import EvidenceError, FrameMismatchError
 from tbmap.patterns import (
     DEFAULT_MIN_WIDTH_M,
@@ -209,22 +209,24 @@ def assign_features(
     library : PatternLibrary, optional
         Default: :func:`~tbmap.patterns.default_library`.
     among : iterable of str, optional
-        Restrict the universe to these frame elements (default: the whole frame). Step 2
-        of the two-step decision uses the candidate types' orientations; the universe
-        then takes the role of Omega (zeta, and the vacuous case).
+        Restrict the frame to these of its elements (default: the whole frame): the
+        result is then on ``Frame(among)``, in the library's order, which takes Omega's
+        role (zeta, and the vacuous case). Step 2 of the two-step decision uses the
+        candidate types' orientations.
 
     Examples
     --------
     >>> print(assign_features({"W"}, frame="type").format())
     {O,T}=0.9;{L,O,D,T,X}=0.1
+    >>> print(assign_features({"W_W"}, among=["O:NS", "O:EW"]).format())
+    {O:NS}=0.9;{O:NS,O:EW}=0.1
     """
     frame = check_frame_name(frame)
     library = default_library() if library is None else library
     eta, zeta = _check_eta_zeta(eta, zeta)
-    omega = library.frame(frame)
     sets = library.feature_sets(frame)
     if among is None:
-        universe = tuple(sets)
+        omega = library.frame(frame)
     else:
         wanted = set(among)
         unknown = sorted(wanted - set(sets))
@@ -234,12 +236,12 @@ def assign_features(
         if not wanted:
             msg = "among must name at least one frame element"
             raise EvidenceError(msg)
-        universe = tuple(name for name in sets if name in wanted)
-    universe_mask = omega.mask(universe)
+        omega = Frame([name for name in sets if name in wanted])
+    universe_mask = omega.full
     s = frozenset(features)
-    compatible = [name for name in universe if s <= sets[name]] if s else []
+    compatible = [name for name in omega if s <= sets[name]] if s else []
     if not compatible:
-        return MassFunction(omega, {universe_mask: 1.0})
+        return MassFunction.vacuous(omega)
     a_mask = omega.mask(compatible)
     masses: dict[int, float] = {universe_mask: zeta}
     masses[a_mask] = masses.get(a_mask, 0.0) + eta
@@ -337,19 +339,22 @@ def assign_step_two(
 ) -> MassFunction:
     """Return one robot's step-2 assignment: oriented, over the candidates' orientations.
 
-    Step 2 of the two-step decision (paper section IV-E): the universe is the set U of
-    the orientations of the candidate types (step 1's result, see
-    :func:`~tbmap.evidence.candidate_types`); eq. 2 and 3 run on the oriented features
-    with only the patterns of U, and U takes Omega's role (zeta, and the vacuous case).
-    The result lives on the whole oriented frame, so robots' step-2 assignments combine
-    with :func:`~tbmap.belief.conjunctive` whatever the candidates.
+    Step 2 of the two-step decision (paper section IV-E): the frame is U, the
+    orientations of the candidate types (step 1's result, see
+    :func:`~tbmap.evidence.candidate_types`), in the library's order — a few elements
+    instead of 15, the point of the two steps. Eq. 2 and 3 run on the oriented features
+    with only the patterns of U. Robots with the same candidates get the same frame, so
+    their step-2 assignments combine with :func:`~tbmap.belief.conjunctive`.
 
     Parameters are those of :func:`assign`; ``candidates`` are type names (a single
     string is one type name).
 
     Examples
     --------
-    >>> print(assign_step_two("W_W", ("O", "T")).format())
+    >>> m = assign_step_two("W_W", ("O", "T"))
+    >>> m.frame
+    Frame(['O:NS', 'O:EW', 'T:NES', 'T:ESW', 'T:NSW', 'T:NEW'])
+    >>> print(m.format())
     {O:NS,T:NES}=0.9;{O:NS,O:EW,T:NES,T:ESW,T:NSW,T:NEW}=0.1
     """
     library = default_library() if library is None else library
@@ -369,16 +374,17 @@ def coarsen_to_types(m: MassFunction, *, library: PatternLibrary | None = None) 
     """Return an oriented assignment carried to the type frame: each set to its types.
 
     Every focal set's mass moves to the set of the types of its patterns (the empty set
-    stays empty), so beliefs about types are kept and orientation is forgotten.
+    stays empty), so beliefs about types are kept and orientation is forgotten. ``m`` may
+    be on the oriented frame or on a frame of some oriented patterns (step 2's).
 
     Raises
     ------
     FrameMismatchError
-        When ``m`` is not on the library's oriented frame.
+        When ``m``'s frame holds something that is not a pattern of the library.
 
     Examples
     --------
-    >>> from tbmap.belief import MassFunction
+    >>> from tbmap.belief import Frame, MassFunction
     >>> from tbmap.patterns import oriented_frame
     >>> m = MassFunction(oriented_frame(), {("O:NS",): 0.8, ("O:NS", "T:NES"): 0.2})
     >>> print(coarsen_to_types(m).format())
@@ -386,11 +392,11 @@ def coarsen_to_types(m: MassFunction, *, library: PatternLibrary | None = None) 
     """
     library = default_library() if library is None else library
     oriented = library.frame("oriented")
-    if m.frame != oriented:
-        msg = f"coarsen_to_types needs a mass function on the oriented frame {list(oriented)}"
+    if not all(name in oriented for name in m.frame):
+        msg = f"coarsen_to_types needs a mass function on oriented patterns of {list(oriented)}"
         raise FrameMismatchError(msg)
     types = library.frame("type")
-    bit = [types.mask(library.type_of(name)) for name in oriented]
+    bit = [types.mask(library.type_of(name)) for name in m.frame]
     masses: dict[int, float] = {}
     for mask, value in m.focal.items():
         image = 0

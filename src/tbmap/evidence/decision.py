@@ -8,7 +8,7 @@ assignments its own way and then call the deciding half:
 - two-step (paper section IV-E): step 1 assigns and combines on the type frame and
   :func:`candidate_types` keeps the types at the top of the pignistic probability (the
   ambiguity step 1 cannot resolve, e.g. {O, T} in a corridor); step 2 has every robot
-  assign on the oriented frame over the candidates' orientations
+  assign on a frame of the candidates' orientations only
   (:func:`~tbmap.evidence.assign_step_two`), the team combines again and
   :func:`two_step_decision` decides. The conjunctive rule keeps the types whose
   orientations the robots agree on: a type whose orientation they disagree on loses its
@@ -152,6 +152,7 @@ def orientation_conflict(
 ) -> float:
     """Return the mass of ``m_oriented`` on sets that hold no orientation of the type.
 
+    ``m_oriented`` is on the oriented frame or on some oriented patterns (step 2's frame).
     This is m(empty) after conditioning on the type (1 - pl of its orientations): the
     conflict the robots would have if the place were of that type. Conditioning commutes
     with the conjunctive rule, so it is the same whether computed on each robot's
@@ -166,12 +167,17 @@ def orientation_conflict(
     (0.81, 0.0)
     """
     library = default_library() if library is None else library
-    frame = library.frame("oriented")
-    if m_oriented.frame != frame:
-        msg = "orientation_conflict needs a mass function on the library's oriented frame"
-        raise FrameMismatchError(msg)
-    mask = frame.mask(library.orientations(type_name))
+    _check_oriented(m_oriented, library, "orientation_conflict")
+    frame = m_oriented.frame
+    mask = frame.mask([name for name in library.orientations(type_name) if name in frame])
     return float(sum(v for k, v in m_oriented.focal.items() if not k & mask))
+
+
+def _check_oriented(m: MassFunction, library: PatternLibrary, what: str) -> None:
+    oriented = library.frame("oriented")
+    if not all(name in oriented for name in m.frame):
+        msg = f"{what} needs a mass function on oriented patterns of the library"
+        raise FrameMismatchError(msg)
 
 
 @dataclass(frozen=True, slots=True)
@@ -327,9 +333,8 @@ def two_step_decision(
     if m_type_combined.frame != library.frame("type"):
         msg = "step 1's combination must be on the library's type frame"
         raise FrameMismatchError(msg)
-    if m_step_two_combined is not None and m_step_two_combined.frame != library.frame("oriented"):
-        msg = "step 2's combination must be on the library's oriented frame"
-        raise FrameMismatchError(msg)
+    if m_step_two_combined is not None:
+        _check_oriented(m_step_two_combined, library, "step 2's combination")
     types = decide(m_type_combined)
     oriented = None if m_step_two_combined is None else decide(m_step_two_combined)
     return TeamDecision(
