@@ -163,3 +163,15 @@ def test_shipped_scenarios_have_no_open_halls_and_one_cell_corridors(path: Path)
     # Places along the route hold several cells' worth of steps: each route cell is a
     # free cell, and every place type on the route is one of the five.
     assert all(name is not None for name in scenario.route_patterns)
+
+
+def test_names_agree_with_the_pattern_library() -> None:
+    from tbmap.patterns import oriented_frame, type_from_open_sides
+
+    frame = oriented_frame()
+    assert set(frame.names(frame.full)) == set(PATTERN_NAMES)
+    for k in range(1, 5):
+        for sides in itertools.combinations("NESW", k):
+            name = pattern_name("".join(sides))
+            assert name is not None
+            assert name[0] == type_from_open_sides("".join(sides))
