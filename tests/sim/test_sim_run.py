@@ -323,3 +323,22 @@ def test_a_run_remembers_a_changed_scenario(tmp_path: Path, paper1: Scenario) ->
     changed = dataclasses.replace(paper1, robots=robots)
     loaded = load_run(save_run(run_simulation(changed, noise=False), tmp_path / "r.npz"))
     assert loaded.scenario == changed
+
+
+def _distance_to_walls(points: np.ndarray, walls: np.ndarray) -> np.ndarray:
+    a, b = walls[:, :2], walls[:, 2:]
+    ab = b - a
+    t = np.clip(((points[:, None, :] - a) * ab).sum(-1) / (ab * ab).sum(-1), 0.0, 1.0)
+    nearest = a + t[..., None] * ab
+    return np.asarray(np.hypot(*np.moveaxis(points[:, None, :] - nearest, -1, 0)).min(axis=1))
+
+
+@pytest.mark.parametrize("robots", [2, 4])
+def test_noise_free_usable_readings_lie_on_the_walls(paper1: Scenario, robots: int) -> None:
+    run = run_simulation(paper1, robots=robots, noise=False)
+    walls = np.asarray(paper1.grid.wall_segments())
+    points = np.concatenate(
+        [scan.endpoints() for step in run.steps() for scans in step.scans for scan in scans]
+    )
+    assert len(points) > 5_000
+    assert _distance_to_walls(points, walls).max() < 1e-9
