@@ -13,6 +13,7 @@ __all__ = [
     "InvalidMassError",
     "MessageError",
     "PatternError",
+    "PerceptionError",
     "ScanError",
     "ScenarioError",
     "TbmapError",
@@ -54,3 +55,7 @@ class ScanError(TbmapError, ValueError):
 
 class MessageError(TbmapError, ValueError):
     """A fusion message that is malformed, foreign or fails its checks."""
+
+
+class PerceptionError(TbmapError, ValueError):
+    """Perception parameters out of range, or points and scans of the wrong shape."""
