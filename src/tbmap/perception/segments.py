@@ -261,6 +261,8 @@ def _absorb_duplicates(
 ) -> tuple[tuple[Segment, ...], NDArray[np.int64]]:
     # a wall's stray inliers can make a short segment a few centimetres beside it; no
     # office has two walls that close, so the longer segment takes the shorter one's points
+    if not segments:
+        return (), owner
     order = sorted(range(len(segments)), key=lambda k: -segments[k].length_m)
     kept: list[int] = []
     target = np.arange(len(segments))
