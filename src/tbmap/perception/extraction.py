@@ -46,7 +46,7 @@ class Extraction:
         In [0, 1]: the share of the local map's points that support a kept segment.
         0 when there are fewer than two points or no segment.
     n_points : int
-        Finite points in the local map.
+        Finite points used (after thinning to at most ``max_points``).
     robot_xy : tuple of float
         The robot's position, same frame.
     axis_offset_rad : float
@@ -117,7 +117,8 @@ def extract(
     ----------
     points : array_like, shape (N, 2), metres, compass frame
         The local map. Rows with a NaN or an infinity are dropped; an empty array, or
-        fewer than two finite points, gives :meth:`Extraction.empty`.
+        fewer than two finite points, gives :meth:`Extraction.empty`. More than
+        ``params.max_points`` points are thinned by an even stride.
     robot_xy : tuple of float
         The robot's position in the points' frame (the local map puts it at the origin).
     axis_offset_rad : float
@@ -163,6 +164,8 @@ def extract(
         array = rotate_points(array, -axis_offset_rad)
         robot_rot = rotate_points(np.array([robot]), -axis_offset_rad)[0]
         robot = (float(robot_rot[0]), float(robot_rot[1]))
+    if array.shape[0] > params.max_points:
+        array = array[:: math.ceil(array.shape[0] / params.max_points)]
     n_points = int(array.shape[0])
     if n_points < 2:
         return Extraction.empty(n_points=n_points, robot_xy=robot)

@@ -196,25 +196,23 @@ def extract_segments(
     # line, so the end of a leg does not take the first points of the wall it meets
     distance = np.abs(points @ normals - offsets)
     for index in range(len(lines)):
-        free = owner < 0
-        if int(free.sum()) < params.min_points:
-            break
-        near = free & (distance[:, index] <= distance.min(axis=1)) & (distance[:, index] <= band)
-        if int(near.sum()) < params.min_points:
-            distance[:, index] = np.inf
+        # the refits move a line by less than a band: look only at points within two
+        pool = np.flatnonzero((owner < 0) & (distance[:, index] <= 2.0 * band))
+        own = distance[pool, index]
+        distance[:, index] = np.inf  # this line is done; its left-overs may join later ones
+        if pool.size < params.min_points:
             continue
+        others = distance[pool].min(axis=1)
+        near = (own <= others) & (own <= band)
         for _ in range(REFITS):
-            centroid, direction = fit_line(points[near])
-            normal = np.array([-direction[1], direction[0]])
-            distance[:, index] = np.abs((points - centroid) @ normal)
-            near = free & (distance[:, index] <= distance.min(axis=1))
-            near &= distance[:, index] <= band
             if int(near.sum()) < params.min_points:
                 break
-        distance[:, index] = np.inf  # this line is done; its left-overs may join later ones
+            centroid, direction = fit_line(points[pool[near]])
+            own = np.abs((points[pool] - centroid) @ np.array([-direction[1], direction[0]]))
+            near = (own <= others) & (own <= band)
         if int(near.sum()) < params.min_points:
             continue
-        candidates = np.flatnonzero(near)
+        candidates = pool[near]
         along = (points[candidates] - centroid) @ direction
         for run in _split_runs(along, params.gap_m, params.end_gap_m):
             if run.size < params.min_points:
