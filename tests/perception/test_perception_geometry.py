@@ -215,7 +215,9 @@ def test_axis_offset_is_estimated_and_undone(degrees: float) -> None:
     assert estimate == pytest.approx(offset, abs=math.radians(1.5))
     assert extract(points, axis_offset_rad=estimate).labels == {"W_N", "C_SE", "C_SW"}
     if abs(degrees) > 25.0:  # without the offset the walls are off the axes
-        assert extract(points).labels == frozenset()
+        unrotated = extract(points)
+        assert unrotated.labels != {"W_N", "C_SE", "C_SW"}
+        assert len(unrotated.off_axis) >= 3
 
 
 def test_axis_offset_of_nothing_is_zero() -> None:

@@ -121,12 +121,16 @@ def _scores(results: list[tuple[str, Extraction]]) -> dict[str, tuple[float, flo
     }
 
 
-# Thresholds: measured values (README, "Perception") less a margin of about two binomial
-# standard errors over the 72 to 144 maps that hold each label, so that a real regression
-# fails while the fixed seeds keep the test deterministic.
-MIN_PRECISION = {"W": 0.65, "V": 0.97, "C": 0.97}
-MIN_RECALL = {"W": 0.97, "V": 0.97, "C": 0.85}
-MIN_EXACT = 0.85
+# Thresholds. Measured on these 540 maps (``python tests/perception/test_perception_patterns.py``
+# prints them; README, "Perception"): wall precision 0.76-0.83 (a concave corner whose legs
+# are not found perpendicular leaves them as walls), wall recall 1.00, convex corners
+# precision 1.00 and recall >= 0.99, concave corners precision 1.00 and recall 0.89-0.94;
+# 91.1 % of the maps give exactly their pattern's labels. Each threshold is the lowest
+# measured value less about two binomial standard errors (72 to 144 maps hold each label),
+# so a real regression fails while the fixed seeds keep the test deterministic.
+MIN_PRECISION = {"W": 0.67, "V": 0.97, "C": 0.97}
+MIN_RECALL = {"W": 0.97, "V": 0.97, "C": 0.84}
+MIN_EXACT = 0.87
 
 
 def test_noisy_per_label_precision_and_recall(noisy: list[tuple[str, Extraction]]) -> None:

@@ -19,6 +19,10 @@ __all__ = ["Segment", "axis_deviation", "extract_segments", "fit_line"]
 REFITS = 3
 """Rounds of (fit the inliers, gather the inliers of the fit) per Hough line."""
 
+REASSIGNS = 1
+"""Rounds of (give every inlier to its nearest segment, refit every segment)."""
+"""Rounds of (fit the inliers, gather the inliers of the fit) per Hough line."""
+
 
 @dataclass(frozen=True, slots=True)
 class Segment:
@@ -154,7 +158,9 @@ def extract_segments(
     it are more than ``gap_m`` apart; points at either end of a piece further than
     ``end_gap_m`` from their neighbour are trimmed. Each piece is refit and kept if it has at least
     ``min_points`` points and is at least ``min_length_m`` long; its points are then
-    claimed, so no point supports two segments. Last, a segment nearly parallel
+    claimed, so no point supports two segments. Then every claimed point goes to its
+    nearest segment and each segment is refit (the first line to claim a corner's points
+    takes some of the other leg's; this gives them back). Last, a segment nearly parallel
     (within ``corner_angle_tol_rad``) to a longer one, whose midpoint is within
     ``duplicate_dist_m`` of it and beside it, is absorbed by it.
 
@@ -237,7 +243,56 @@ def extract_segments(
                     line=index,
                 )
             )
+    segments, owner = _reassign(points, segments, owner, params)
     return _absorb_duplicates(segments, owner, params)
+
+
+def _segment_distance(points: NDArray[np.float64], segment: Segment) -> NDArray[np.float64]:
+    a = np.asarray(segment.start_m)
+    b = np.asarray(segment.end_m)
+    ab = b - a
+    t = np.clip(((points - a) @ ab) / max(float(ab @ ab), 1e-12), 0.0, 1.0)
+    return np.hypot(*(points - a - t[:, None] * ab).T)
+
+
+def _reassign(
+    points: NDArray[np.float64],
+    segments: list[Segment],
+    owner: NDArray[np.int64],
+    params: PerceptionParams,
+) -> tuple[list[Segment], NDArray[np.int64]]:
+    for _ in range(REASSIGNS):
+        if len(segments) < 2:
+            break
+        members = np.flatnonzero(owner >= 0)
+        pts = points[members]
+        distance = np.column_stack([_segment_distance(pts, s) for s in segments])
+        nearest = distance.argmin(axis=1)
+        new_owner = np.full_like(owner, -1)
+        refit: list[Segment] = []
+        for k, old in enumerate(segments):
+            mine = members[nearest == k]
+            if mine.size < params.min_points:
+                continue
+            run_points = points[mine]
+            c, d = fit_line(run_points)
+            t = (run_points - c) @ d
+            start, end = c + float(t.min()) * d, c + float(t.max()) * d
+            if float(t.max() - t.min()) < params.min_length_m:
+                continue
+            residual = (run_points - c) @ np.array([-d[1], d[0]])
+            new_owner[mine] = len(refit)
+            refit.append(
+                Segment(
+                    (float(start[0]), float(start[1])),
+                    (float(end[0]), float(end[1])),
+                    n_points=mine.size,
+                    rms_m=float(np.sqrt(np.mean(residual**2))),
+                    line=old.line,
+                )
+            )
+        segments, owner = refit, new_owner
+    return segments, owner
 
 
 def _absorbs(big: Segment, small: Segment, params: PerceptionParams) -> bool:
