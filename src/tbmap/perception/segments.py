@@ -252,7 +252,8 @@ def _segment_distance(points: NDArray[np.float64], segment: Segment) -> NDArray[
     b = np.asarray(segment.end_m)
     ab = b - a
     t = np.clip(((points - a) @ ab) / max(float(ab @ ab), 1e-12), 0.0, 1.0)
-    return np.hypot(*(points - a - t[:, None] * ab).T)
+    distance: NDArray[np.float64] = np.hypot(*(points - a - t[:, None] * ab).T)
+    return distance
 
 
 def _reassign(
