@@ -14,6 +14,7 @@ __all__ = [
     "InvalidMassError",
     "MessageError",
     "PatternError",
+    "PerceptionError",
     "ScanError",
     "ScenarioError",
     "TbmapError",
@@ -59,3 +60,7 @@ class MessageError(TbmapError, ValueError):
 
 class EvidenceError(TbmapError, ValueError):
     """Bad evidence parameters (eta, zeta, quality) or observations that cannot be read."""
+
+
+class PerceptionError(TbmapError, ValueError):
+    """Perception parameters out of range, or points and scans of the wrong shape."""
