@@ -12,6 +12,7 @@ __all__ = [
     "InvalidFrameError",
     "InvalidMassError",
     "MessageError",
+    "NetworkError",
     "PatternError",
     "ScanError",
     "ScenarioError",
@@ -54,3 +55,7 @@ class ScanError(TbmapError, ValueError):
 
 class MessageError(TbmapError, ValueError):
     """A fusion message that is malformed, foreign or fails its checks."""
+
+
+class NetworkError(TbmapError, ValueError):
+    """A communication graph that does not fit the team, or a fusion run set up wrongly."""

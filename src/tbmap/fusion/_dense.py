@@ -1,0 +1,136 @@
+"""Dense, vectorised helpers: log-commonalities of a team, their recovery, sparse weights."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import networkx as nx
+import numpy as np
+from numpy.typing import NDArray
+
+from tbmap.belief import Frame, MassFunction, superset_sum
+
+# Stands for log(0) in sums that BLAS computes: 0 * LOG_ZERO is 0, a sum of up to
+# 10**8 of them stays finite, and exp of anything this negative is exactly 0.
+LOG_ZERO = -1e300
+
+
+def dense_masses(assignments: Sequence[MassFunction]) -> NDArray[np.float64]:
+    """Return the masses as a (robots, 2**n) array indexed by subset mask."""
+    size = 1 << len(assignments[0].frame)
+    dense = np.zeros((len(assignments), size))
+    for row, m in enumerate(assignments):
+        dense[row, m.masks.astype(np.int64)] = m.values
+    return dense
+
+
+def log_commonalities(
+    assignments: Sequence[MassFunction],
+) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:
+    """Return each robot's log-commonality (0 where q = 0) and its zero flags, (R, 2**n)."""
+    q = superset_sum(dense_masses(assignments))
+    zero = q <= 0.0  # sums of non-negative masses: exactly 0 iff no focal superset
+    logs = np.log(np.where(zero, 1.0, q))
+    return logs, zero
+
+
+def masses_from_log_commonality(
+    log_q: NDArray[np.float64], zero: NDArray[np.bool_] | None = None
+) -> NDArray[np.float64]:
+    """Return the (R, 2**n) masses whose commonalities are exp(log_q), 0 where ``zero``."""
+    q = np.exp(np.minimum(log_q, 0.0))
+    if zero is not None:
+        q[zero] = 0.0
+    return superset_sum(q, inverse=True)
+
+
+def to_mass_function(frame: Frame, row: NDArray[np.float64]) -> MassFunction:
+    """Return a valid mass function from an approximate dense mass row.
+
+    Negative round-off is clipped and the masses are rescaled to sum to 1.
+    """
+    clipped = np.where(row > 0.0, row, 0.0)
+    total = float(clipped.sum())
+    if total <= 0.0:
+        return MassFunction.categorical(frame, 0)
+    nonzero = np.flatnonzero(clipped)
+    return MassFunction._from_arrays(frame, nonzero.astype(np.uint64), clipped[nonzero] / total)
+
+
+@dataclass(frozen=True, slots=True)
+class SparseRows:
+    """A square CSR matrix over robots: row i lists robot i's closed neighbourhood."""
+
+    indptr: NDArray[np.int64]
+    indices: NDArray[np.int64]
+    data: NDArray[np.float64]
+
+    def matmul(self, dense: NDArray[np.float64], *, chunk: int = 4096) -> NDArray[np.float64]:
+        """Return self @ dense for a (N, C) array, in column chunks to bound memory."""
+        out = np.empty((self.indptr.size - 1, dense.shape[1]))
+        starts = self.indptr[:-1]
+        for lo in range(0, dense.shape[1], chunk):
+            block = dense[self.indices, lo : lo + chunk] * self.data[:, None]
+            out[:, lo : lo + chunk] = np.add.reduceat(block, starts, axis=0)
+        return out
+
+    def any(self, flags: NDArray[np.bool_], *, chunk: int = 4096) -> NDArray[np.bool_]:
+        """Return, per row, the OR of ``flags`` over its neighbourhood, (N, C) bool."""
+        out = np.empty((self.indptr.size - 1, flags.shape[1]), dtype=bool)
+        starts = self.indptr[:-1]
+        for lo in range(0, flags.shape[1], chunk):
+            out[:, lo : lo + chunk] = np.logical_or.reduceat(
+                flags[self.indices, lo : lo + chunk], starts, axis=0
+            )
+        return out
+
+    def min(self, values: NDArray[np.int64]) -> NDArray[np.int64]:
+        """Return, per row, the minimum of ``values`` over its neighbourhood."""
+        result: NDArray[np.int64] = np.minimum.reduceat(values[self.indices], self.indptr[:-1])
+        return result
+
+
+def neighbourhoods(graph: nx.Graph) -> list[list[int]]:
+    """Return each robot's sorted list of neighbours (itself excluded)."""
+    return [sorted(graph.adj[i]) for i in range(graph.number_of_nodes())]
+
+
+def metropolis_weights(graph: nx.Graph) -> SparseRows:
+    """Return the Metropolis weight matrix: w_ij = 1 / (1 + max(d_i, d_j)) on links.
+
+    w_ii = 1 - sum of w_ij; every row has its diagonal, so no row is empty. The matrix is
+    symmetric and doubly stochastic: average consensus keeps the sum of the states.
+    """
+    adjacency = neighbourhoods(graph)
+    degree = np.array([len(a) for a in adjacency], dtype=np.int64)
+    indptr = [0]
+    indices: list[int] = []
+    data: list[float] = []
+    for i, adj in enumerate(adjacency):
+        row = sorted([*adj, i])
+        weights = [0.0 if j == i else 1.0 / (1 + max(degree[i], degree[j])) for j in row]
+        weights[row.index(i)] = 1.0 - sum(weights)
+        indices.extend(row)
+        data.extend(weights)
+        indptr.append(len(indices))
+    return SparseRows(
+        np.array(indptr, dtype=np.int64),
+        np.array(indices, dtype=np.int64),
+        np.array(data, dtype=np.float64),
+    )
+
+
+def closed_adjacency(graph: nx.Graph) -> SparseRows:
+    """Return the 0/1 matrix of closed neighbourhoods (self included)."""
+    adjacency = neighbourhoods(graph)
+    indptr = [0]
+    indices: list[int] = []
+    for i, adj in enumerate(adjacency):
+        indices.extend(sorted([*adj, i]))
+        indptr.append(len(indices))
+    return SparseRows(
+        np.array(indptr, dtype=np.int64),
+        np.array(indices, dtype=np.int64),
+        np.ones(len(indices)),
+    )
