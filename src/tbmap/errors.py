@@ -13,6 +13,7 @@ __all__ = [
     "InvalidFrameError",
     "InvalidMassError",
     "MessageError",
+    "NetworkError",
     "PatternError",
     "PerceptionError",
     "ScanError",
@@ -64,3 +65,7 @@ class EvidenceError(TbmapError, ValueError):
 
 class PerceptionError(TbmapError, ValueError):
     """Perception parameters out of range, or points and scans of the wrong shape."""
+
+
+class NetworkError(TbmapError, ValueError):
+    """A communication graph that does not fit the team, or a fusion run set up wrongly."""
