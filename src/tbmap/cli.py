@@ -12,6 +12,7 @@ import logging
 import sys
 from collections.abc import Callable, Sequence
 from pathlib import Path
+from typing import Any
 
 from tbmap import __version__
 from tbmap.belief import MassFunction, conjunctive
@@ -299,6 +300,154 @@ def _add_sim_commands(sub: argparse._SubParsersAction[argparse.ArgumentParser]) 
 # --- experiments (tbmap.experiments, tbmap.topomap) -------------------------------------
 
 
+def _progress_bar(total_label: str) -> tuple[Callable[[int, int], None], Callable[[], None]]:
+    """Return (update, close) for a tqdm bar that appears only for runs over a second."""
+    from tqdm import tqdm
+
+    bar: list[Any] = []
+
+    def update(done: int, total: int) -> None:
+        if not bar:
+            bar.append(
+                tqdm(
+                    total=total, desc=total_label, unit="step", delay=1.0, leave=False, disable=None
+                )
+            )
+        bar[0].n = done
+        bar[0].refresh() if done == total else bar[0].update(0)
+
+    def close() -> None:
+        if bar:
+            bar[0].close()
+
+    return update, close
+
+
+def _cmd_run(args: argparse.Namespace) -> int:
+    from tbmap.experiments import format_table, run_scenario, write_run
+    from tbmap.sim import load_scenario
+
+    scenario = load_scenario(args.scenario)
+    update, close = _progress_bar(scenario.name)
+    try:
+        result = run_scenario(
+            scenario,
+            robots=args.robots,
+            seed=args.seed,
+            noise=not args.no_noise,
+            strategy=args.strategy,
+            period_s=args.period,
+            progress=update,
+        )
+    finally:
+        close()
+    paths = write_run(result, args.out, plots=not args.no_plots)
+    print(format_table([result.summary()]))
+    print(f"wrote {', '.join(sorted(p.name for p in paths.values()))} to {args.out}")
+    return 0
+
+
+def _cmd_demo(args: argparse.Namespace) -> int:
+    from tbmap.experiments import DEMO_SCENARIOS, format_table, run_demo
+    from tbmap.sim import Scenario, load_scenario
+
+    folder = Path(args.scenarios)
+    names = args.only or list(DEMO_SCENARIOS)
+    scenarios = [load_scenario(folder / f"{name}.toml") for name in names]
+    closers: list[Callable[[], None]] = []
+
+    def on_run(scenario: Scenario, robots: int) -> Callable[[int, int], None]:
+        for close in closers:
+            close()
+        update, close = _progress_bar(f"{scenario.name}, {robots} robot(s)")
+        closers.append(close)
+        return update
+
+    try:
+        rows = run_demo(
+            scenarios,
+            args.out,
+            teams=args.teams,
+            seed=args.seed,
+            noise=not args.no_noise,
+            on_run=on_run,
+        )
+    finally:
+        for close in closers:
+            close()
+    print(format_table([row.summary for row in rows]))
+    print(f"report: {Path(args.out) / 'report.md'}")
+    return 0
+
+
+def _positive_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        value = 0
+    if value < 1:
+        msg = f"expected a positive whole number, got {text!r}"
+        raise argparse.ArgumentTypeError(msg)
+    return value
+
+
+def _positive_float(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        value = -1.0
+    if not value > 0.0 or value == float("inf"):
+        msg = f"expected a positive number, got {text!r}"
+        raise argparse.ArgumentTypeError(msg)
+    return value
+
+
+def _team_sizes(text: str) -> list[int]:
+    return [_positive_int(part) for part in text.split(",") if part.strip()]
+
+
+def _add_experiments_commands(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    run = sub.add_parser(
+        "run", help="drive a team through a scenario: perceive, assign, fuse, decide, map"
+    )
+    run.add_argument("scenario", metavar="SCENARIO.toml")
+    run.add_argument("--robots", type=_positive_int, help="team size (default: the scenario's)")
+    run.add_argument("--seed", type=int, default=0, help="root of every random draw (0)")
+    run.add_argument("--no-noise", action="store_true", help="exact sensors, compass, odometry")
+    run.add_argument(
+        "--strategy",
+        choices=["broadcast", "flooding", "consensus"],
+        help="fusion strategy (default: the scenario's, else broadcast)",
+    )
+    run.add_argument(
+        "--period",
+        type=_positive_float,
+        default=1.0,
+        metavar="S",
+        help="extraction period, seconds (1)",
+    )
+    run.add_argument("--no-plots", action="store_true", help="skip timeline.png and map.png")
+    run.add_argument("--out", required=True, metavar="DIR")
+    run.set_defaults(handler=_cmd_run)
+    demo = sub.add_parser(
+        "demo", help="the paper's scenarios and the office loop, a team and a single robot"
+    )
+    demo.add_argument("--out", default="out/demo", metavar="DIR", help="(out/demo)")
+    demo.add_argument(
+        "--scenarios",
+        default="scenarios",
+        metavar="DIR",
+        help="folder of the shipped scenarios (scenarios)",
+    )
+    demo.add_argument("--only", nargs="+", metavar="NAME", help="run only these scenarios")
+    demo.add_argument(
+        "--teams", type=_team_sizes, default=[2, 1], metavar="N,N", help="team sizes to run (2,1)"
+    )
+    demo.add_argument("--seed", type=int, default=0)
+    demo.add_argument("--no-noise", action="store_true")
+    demo.set_defaults(handler=_cmd_demo)
+
+
 # --- network and logs (tbmap.net, tbmap.io) ---------------------------------------------
 
 
@@ -325,6 +474,7 @@ def build_parser() -> argparse.ArgumentParser:
     # perception
     # fusion
     # experiments
+    _add_experiments_commands(sub)
     # network and logs
     return parser
 

@@ -1,0 +1,28 @@
+"""Experiments: the end-to-end runner, its scoring, files, pictures, the demo and sweeps.
+
+The only stage that draws (matplotlib, through :mod:`tbmap.experiments.plots`).
+"""
+
+from __future__ import annotations
+
+from tbmap.experiments.metrics import AMBIGUOUS, Accuracy, StepTruth, score, step_truth
+from tbmap.experiments.outputs import STEP_COLUMNS, write_run
+from tbmap.experiments.report import DEMO_SCENARIOS, format_table, run_demo, write_report
+from tbmap.experiments.runner import RunResult, StepRecord, run_scenario
+
+__all__ = [
+    "AMBIGUOUS",
+    "DEMO_SCENARIOS",
+    "STEP_COLUMNS",
+    "Accuracy",
+    "RunResult",
+    "StepRecord",
+    "StepTruth",
+    "format_table",
+    "run_demo",
+    "run_scenario",
+    "score",
+    "step_truth",
+    "write_report",
+    "write_run",
+]

@@ -1,0 +1,117 @@
+"""End to end through the command line: ``tbmap run`` and ``tbmap demo`` into tmp_path."""
+
+from __future__ import annotations
+
+import csv
+import json
+from pathlib import Path
+
+import networkx as nx
+import pytest
+
+from tbmap.cli import main
+from tbmap.experiments import STEP_COLUMNS
+
+SCENARIOS = Path(__file__).resolve().parents[2] / "scenarios"
+PAPER = ["paper-1-corridor-t-deadend", "paper-2-crossing", "paper-3-l-turn"]
+
+
+@pytest.mark.parametrize("name", [*PAPER, "office-loop"])
+def test_run_writes_well_formed_outputs(name: str, tmp_path: Path) -> None:
+    out = tmp_path / name
+    plots = [] if name == "paper-3-l-turn" else ["--no-plots"]
+    code = main(["run", str(SCENARIOS / f"{name}.toml"), "--seed", "1", "--out", str(out), *plots])
+    assert code == 0
+    summary = json.loads((out / "summary.json").read_text())
+    for key in (
+        "scenario",
+        "robots",
+        "seed",
+        "steps",
+        "scored_steps",
+        "transition_steps",
+        "accuracy_type",
+        "accuracy_oriented",
+        "accuracy_two_step",
+        "mean_conflict",
+        "bytes_per_step",
+        "places_true",
+        "places_found",
+        "places_correct",
+    ):
+        assert key in summary
+    assert summary["scenario"] == name
+    assert summary["robots"] == 2
+    with (out / "steps.csv").open() as handle:
+        rows = list(csv.DictReader(handle))
+    assert len(rows) == summary["steps"] > 0
+    assert tuple(rows[0]) == STEP_COLUMNS
+    assert all(len(row["labels"].split(" | ")) == 2 for row in rows)
+    graph = nx.read_graphml(out / "topomap.graphml")
+    assert 0 < graph.number_of_nodes() <= summary["places_found"]
+    assert json.loads((out / "config.json").read_text())["seed"] == 1
+    if not plots:
+        assert (out / "timeline.png").stat().st_size > 10_000
+        assert (out / "map.png").stat().st_size > 10_000
+
+
+def test_same_seed_gives_the_same_summary(tmp_path: Path) -> None:
+    scenario = str(SCENARIOS / "paper-3-l-turn.toml")
+    summaries = []
+    for k in range(2):
+        out = tmp_path / f"run{k}"
+        assert main(["run", scenario, "--seed", "7", "--no-plots", "--out", str(out)]) == 0
+        summary = json.loads((out / "summary.json").read_text())
+        summary.pop("elapsed_s")
+        summaries.append(summary)
+    assert summaries[0] == summaries[1]
+
+
+def test_demo_on_a_short_setting_writes_a_report(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    out = tmp_path / "demo"
+    code = main(
+        [
+            "demo",
+            "--out",
+            str(out),
+            "--scenarios",
+            str(SCENARIOS),
+            "--only",
+            "paper-3-l-turn",
+            "--teams",
+            "2,1",
+        ]
+    )
+    assert code == 0
+    report = (out / "report.md").read_text()
+    assert "paper-3-l-turn-2robot/timeline.png" in report
+    assert (out / "paper-3-l-turn-1robot" / "map.png").exists()
+    printed = capsys.readouterr().out
+    assert "paper-3-l-turn" in printed
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (["run", "nope.toml", "--out", "x"], "nope.toml"),
+        (
+            ["run", str(SCENARIOS / "paper-3-l-turn.toml"), "--robots", "0", "--out", "x"],
+            "positive",
+        ),
+        (["demo", "--scenarios", "/nonexistent", "--out", "x"], "nonexistent"),
+    ],
+)
+def test_user_mistakes_give_one_line_and_exit_2(
+    argv: list[str],
+    message: str,
+    capsys: pytest.CaptureFixture[str],
+    tmp_path: Path,
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    monkeypatch.chdir(tmp_path)
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert message in err
+    assert "Traceback" not in err
