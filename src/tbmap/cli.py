@@ -8,14 +8,22 @@ never a traceback.
 from __future__ import annotations
 
 import argparse
+import json
 import logging
 import sys
 from collections.abc import Callable, Sequence
 from pathlib import Path
 
 from tbmap import __version__
-from tbmap.belief import MassFunction, conjunctive
-from tbmap.errors import TbmapError
+from tbmap.belief import (
+    MassFunction,
+    cautious,
+    conjunctive,
+    dempster,
+    disjunctive,
+    pignistic,
+)
+from tbmap.errors import InvalidMassError, TbmapError, TotalConflictError
 
 __all__ = ["build_parser", "main"]
 
@@ -26,29 +34,115 @@ Handler = Callable[[argparse.Namespace], int]
 
 # --- belief (tbmap.belief) -------------------------------------------------------------
 
+_RULES: dict[str, Callable[..., MassFunction]] = {
+    "conjunctive": conjunctive,
+    "dempster": dempster,
+    "disjunctive": disjunctive,
+}
+
 
 def _read_mass_file(path: str) -> MassFunction:
-    text = sys.stdin.read() if path == "-" else Path(path).read_text(encoding="utf-8")
+    where = "standard input" if path == "-" else path
+    try:
+        text = sys.stdin.read() if path == "-" else Path(path).read_text(encoding="utf-8")
+    except UnicodeDecodeError as exc:
+        msg = f"{where}: not UTF-8 text ({exc.reason})"
+        raise InvalidMassError(msg) from exc
     try:
         return MassFunction.from_json(text)
     except TbmapError as exc:
-        where = "standard input" if path == "-" else path
         msg = f"{where}: {exc}"
         raise type(exc)(msg) from exc
 
 
 def _cmd_combine(args: argparse.Namespace) -> int:
     masses = [_read_mass_file(path) for path in args.files]
-    rules = {"conjunctive": conjunctive}
-    print(rules[args.rule](*masses).to_json(indent=2))
+    print(_RULES[args.rule](*masses).to_json(indent=2))
+    return 0
+
+
+def _cmd_pignistic(args: argparse.Namespace) -> int:
+    m = _read_mass_file(args.file)
+    print(json.dumps(pignistic(m), indent=2))
+    return 0
+
+
+_EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
+
+# The demo's cases: a title, a rule and the example files it combines.
+_DEMO_CASES: tuple[tuple[str, str, tuple[str, ...]], ...] = (
+    ("two robots: wall + corner", "conjunctive", ("robot1_wall", "robot2_corner_wall")),
+    ("paper Fig. 10: wrong convex corner", "conjunctive", ("robot1_concave", "robot2_convex")),
+    ("paper Fig. 11: with m(P) > 0", "conjunctive", ("robot1_concave", "robot2_convex_open")),
+    ("textbook a,b,c,d", "conjunctive", ("abcd_m1", "abcd_m2")),
+    ("textbook a,b,c,d", "dempster", ("abcd_m1", "abcd_m2")),
+    ("textbook a,b,c,d", "disjunctive", ("abcd_m1", "abcd_m2")),
+    ("two classes, three sources", "conjunctive", ("classes_m1", "classes_m2", "classes_m3")),
+    ("Zadeh's two doctors", "conjunctive", ("zadeh_doctor1", "zadeh_doctor2")),
+    ("Zadeh's two doctors", "dempster", ("zadeh_doctor1", "zadeh_doctor2")),
+    ("Denoeux 2008", "cautious", ("cautious_m1", "cautious_m2")),
+)
+
+
+def _belief_demo(examples: Path) -> str:
+    """Combine the bundled example assignments; return the table of results as text."""
+    rules: dict[str, Callable[..., MassFunction]] = {**_RULES, "cautious": cautious}
+    header = ("case", "rule", "conflict", "largest focal sets", "BetP decision")
+    rows = [header]
+    for title, rule, names in _DEMO_CASES:
+        masses = [_read_mass_file(str(examples / f"{name}.json")) for name in names]
+        result = rules[rule](*masses)
+        largest = sorted(result.focal.items(), key=lambda item: -item[1])
+        shown = " ".join(f"{result.frame.format(k)}={v:.4g}" for k, v in largest[:3] if k != 0)
+        try:
+            betp = pignistic(result)
+            best = max(betp, key=betp.__getitem__)
+            decision = f"{best} ({betp[best]:.3f})"
+        except TotalConflictError:
+            decision = "none (total conflict)"
+        rows.append((title, rule, f"{result.conflict:.4g}", shown, decision))
+    widths = [max(len(row[i]) for row in rows) for i in range(len(header))]
+    lines = [
+        "  ".join(cell.ljust(w) for cell, w in zip(row, widths, strict=True)).rstrip()
+        for row in rows
+    ]
+    lines.insert(1, "  ".join("-" * w for w in widths))
+    files = ", ".join(sorted(p.name for p in examples.glob("*.json")))
+    return "\n".join([f"Example assignments in {examples}: {files}", "", *lines, ""])
+
+
+def _cmd_demo(args: argparse.Namespace) -> int:
+    examples = Path(args.examples)
+    if not examples.is_dir():
+        msg = f"the examples folder {examples} does not exist (give one with --examples)"
+        raise InvalidMassError(msg)
+    print(_belief_demo(examples), end="")
     return 0
 
 
 def _add_belief_commands(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
-    combine = sub.add_parser("combine", help="combine mass functions given as JSON files")
+    combine = sub.add_parser(
+        "combine",
+        help="combine mass functions given as JSON files",
+        description="Combine mass functions (JSON files, - for standard input) and print "
+        'the result as JSON: {"frame": [...], "masses": [{"set": [...], "mass": x}]}.',
+    )
     combine.add_argument("files", nargs="+", metavar="FILE", help="JSON file, - for stdin")
-    combine.add_argument("--rule", choices=["conjunctive"], default="conjunctive")
+    combine.add_argument(
+        "--rule",
+        choices=sorted(_RULES),
+        default="conjunctive",
+        help="conjunctive (TBM, unnormalised; default), dempster (normalised), disjunctive",
+    )
     combine.set_defaults(handler=_cmd_combine)
+    betp = sub.add_parser("pignistic", help="print the pignistic probability of a mass function")
+    betp.add_argument("file", metavar="FILE", help="JSON file, - for stdin")
+    betp.set_defaults(handler=_cmd_pignistic)
+    demo = sub.add_parser("demo", help="combine the bundled example assignments, print a table")
+    demo.add_argument(
+        "--examples", default=str(_EXAMPLES), metavar="DIR", help="folder of example JSON files"
+    )
+    demo.set_defaults(handler=_cmd_demo)
 
 
 # --- patterns and evidence (tbmap.patterns, tbmap.evidence) ----------------------------

@@ -45,7 +45,7 @@ class MassFunction:
     __slots__ = ("_focal", "_frame", "_masks", "_values")
 
     _frame: Frame
-    _focal: Mapping[int, float]
+    _focal: Mapping[int, float] | None  # built from the arrays on first use
     _masks: NDArray[np.uint64]
     _values: NDArray[np.float64]
 
@@ -90,9 +90,19 @@ class MassFunction:
         """Build from unique masks and their masses, dropping zeros (the rules' fast path)."""
         keep = values > 0.0
         masks, values = masks[keep], values[keep]
-        order = np.argsort(masks, kind="stable")
-        focal = dict(zip(masks[order].tolist(), values[order].tolist(), strict=True))
-        return cls._trusted(frame, focal)
+        if masks.size > 1 and np.any(masks[1:] <= masks[:-1]):
+            order = np.argsort(masks, kind="stable")
+            masks, values = masks[order], values[order]
+        masks = np.array(masks, dtype=np.uint64)
+        values = np.array(values, dtype=np.float64)
+        masks.flags.writeable = False
+        values.flags.writeable = False
+        m = cls.__new__(cls)
+        object.__setattr__(m, "_frame", frame)
+        object.__setattr__(m, "_focal", None)
+        object.__setattr__(m, "_masks", masks)
+        object.__setattr__(m, "_values", values)
+        return m
 
     # --- constructors -------------------------------------------------------------------
 
@@ -136,12 +146,20 @@ class MassFunction:
     @property
     def focal(self) -> Mapping[int, float]:
         """The focal sets (mask -> positive mass), sorted by mask; read-only."""
-        return self._focal
+        return self._focal_map()
+
+    def _focal_map(self) -> Mapping[int, float]:
+        focal = self._focal
+        if focal is None:
+            mapping = dict(zip(self._masks.tolist(), self._values.tolist(), strict=True))
+            focal = MappingProxyType(mapping)
+            object.__setattr__(self, "_focal", focal)
+        return focal
 
     @property
     def conflict(self) -> float:
         """The mass of the empty set: in the TBM, the conflict between the sources."""
-        return self._focal.get(0, 0.0)
+        return float(self._values[0]) if self._masks.size and self._masks[0] == 0 else 0.0
 
     @property
     def masks(self) -> NDArray[np.uint64]:
@@ -154,13 +172,13 @@ class MassFunction:
         return self._values
 
     def __getitem__(self, subset: Subset) -> float:
-        return self._focal.get(self._frame.mask(subset), 0.0)
+        return self._focal_map().get(self._frame.mask(subset), 0.0)
 
     def __iter__(self) -> Iterator[int]:
-        return iter(self._focal)
+        return iter(self._focal_map())
 
     def __len__(self) -> int:
-        return len(self._focal)
+        return int(self._masks.size)
 
     def __setattr__(self, name: str, value: object) -> None:
         msg = "MassFunction is immutable"
@@ -169,23 +187,23 @@ class MassFunction:
     def __eq__(self, other: object) -> bool:
         if not isinstance(other, MassFunction):
             return NotImplemented
-        return self._frame == other._frame and dict(self._focal) == dict(other._focal)
+        return self._frame == other._frame and dict(self.focal) == dict(other.focal)
 
     def __hash__(self) -> int:
-        return hash((self._frame, tuple(self._focal.items())))
+        return hash((self._frame, tuple(self.focal.items())))
 
     def __reduce__(self) -> tuple[type[MassFunction], tuple[Frame, dict[int, float]]]:
-        return (MassFunction, (self._frame, dict(self._focal)))
+        return (MassFunction, (self._frame, dict(self.focal)))
 
     def __repr__(self) -> str:
-        body = ", ".join(f"{self._frame.format(k)}: {v:.6g}" for k, v in self._focal.items())
+        body = ", ".join(f"{self._frame.format(k)}: {v:.6g}" for k, v in self.focal.items())
         return f"MassFunction({{{body}}})"
 
     def isclose(self, other: MassFunction, *, atol: float = 1e-12) -> bool:
         """Return whether both are on one frame and every mass differs by at most ``atol``."""
         if self._frame != other._frame:
             return False
-        keys = set(self._focal) | set(other._focal)
+        keys = set(self.focal) | set(other.focal)
         return all(abs(self[k] - other[k]) <= atol for k in keys)
 
     def max_abs_difference(self, other: MassFunction) -> float:
@@ -193,12 +211,12 @@ class MassFunction:
         if self._frame != other._frame:
             msg = "max_abs_difference needs mass functions on one frame"
             raise InvalidMassError(msg)
-        keys = set(self._focal) | set(other._focal)
+        keys = set(self.focal) | set(other.focal)
         return max((abs(self[k] - other[k]) for k in keys), default=0.0)
 
     def format(self, digits: int = 4) -> str:
         """Return a compact one-line text form: ``{a}=0.6;{a,b,c}=0.4``."""
-        return ";".join(f"{self._frame.format(k)}={v:.{digits}g}" for k, v in self._focal.items())
+        return ";".join(f"{self._frame.format(k)}={v:.{digits}g}" for k, v in self.focal.items())
 
     # --- JSON ---------------------------------------------------------------------------
 
@@ -207,7 +225,7 @@ class MassFunction:
         return {
             "frame": list(self._frame.elements),
             "masses": [
-                {"set": list(self._frame.names(k)), "mass": v} for k, v in self._focal.items()
+                {"set": list(self._frame.names(k)), "mass": v} for k, v in self.focal.items()
             ],
         }
 

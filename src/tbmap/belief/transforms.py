@@ -15,6 +15,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from tbmap.belief._kernels import transform_rows
 from tbmap.belief.frame import Frame
 from tbmap.belief.mass import MassFunction
 from tbmap.errors import InvalidMassError
@@ -22,7 +23,9 @@ from tbmap.errors import InvalidMassError
 __all__ = [
     "belief",
     "commonality",
+    "conjunctive_weights",
     "from_commonality",
+    "from_conjunctive_weights",
     "from_implicability",
     "implicability",
     "plausibility",
@@ -32,7 +35,7 @@ __all__ = [
 
 
 def _dense(vector: ArrayLike, name: str) -> tuple[NDArray[np.float64], int]:
-    v = np.array(vector, dtype=np.float64, copy=True)
+    v = np.array(vector, dtype=np.float64, copy=True, order="C")
     size = v.shape[-1] if v.ndim else 0
     n = size.bit_length() - 1
     if v.ndim not in (1, 2) or size < 2 or size != 1 << n:
@@ -41,36 +44,42 @@ def _dense(vector: ArrayLike, name: str) -> tuple[NDArray[np.float64], int]:
     return v, n
 
 
-def superset_sum(vector: ArrayLike, *, inverse: bool = False) -> NDArray[np.float64]:
+def superset_sum(
+    vector: ArrayLike, *, inverse: bool = False, backend: str = "auto"
+) -> NDArray[np.float64]:
     """Return f(A) = sum of vector[B] over all B that contain A (or its Möbius inverse).
 
     Parameters
     ----------
     vector : array_like, shape (2**n,) or (R, 2**n)
-        Values indexed by subset mask; a 2-D input transforms each row.
+        Values indexed by subset mask; a 2-D input transforms each row. Not modified.
     inverse : bool
         Return the inverse transform (alternating sums) instead.
+    backend : {"auto", "numpy", "numba"}
+        ``"auto"`` uses the optional numba kernel for long vectors when it is installed.
+
+    Returns
+    -------
+    ndarray, float64, the shape of ``vector``
 
     Examples
     --------
     >>> superset_sum([0.0, 0.5, 0.2, 0.3]).tolist()
     [1.0, 0.8, 0.5, 0.3]
-    >>> superset_sum([1.0, 0.8, 0.5, 0.3], inverse=True).round(12).tolist()
-    [-0.0, 0.5, 0.2, 0.3]
+    >>> (superset_sum([1.0, 0.8, 0.5, 0.3], inverse=True).round(12) + 0.0).tolist()
+    [0.0, 0.5, 0.2, 0.3]
     """
     v, n = _dense(vector, "vector")
-    rows = v.reshape(-1, v.shape[-1])
-    for i in range(n):
-        view = rows.reshape(rows.shape[0], -1, 2, 1 << i)
-        if inverse:
-            view[:, :, 0, :] -= view[:, :, 1, :]
-        else:
-            view[:, :, 0, :] += view[:, :, 1, :]
+    transform_rows(v.reshape(-1, v.shape[-1]), n, superset=True, inverse=inverse, backend=backend)
     return v
 
 
-def subset_sum(vector: ArrayLike, *, inverse: bool = False) -> NDArray[np.float64]:
+def subset_sum(
+    vector: ArrayLike, *, inverse: bool = False, backend: str = "auto"
+) -> NDArray[np.float64]:
     """Return f(A) = sum of vector[B] over all B contained in A (or its Möbius inverse).
+
+    Parameters and returns as :func:`superset_sum`.
 
     Examples
     --------
@@ -78,13 +87,7 @@ def subset_sum(vector: ArrayLike, *, inverse: bool = False) -> NDArray[np.float6
     [0.0, 0.5, 0.2, 1.0]
     """
     v, n = _dense(vector, "vector")
-    rows = v.reshape(-1, v.shape[-1])
-    for i in range(n):
-        view = rows.reshape(rows.shape[0], -1, 2, 1 << i)
-        if inverse:
-            view[:, :, 1, :] -= view[:, :, 0, :]
-        else:
-            view[:, :, 1, :] += view[:, :, 0, :]
+    transform_rows(v.reshape(-1, v.shape[-1]), n, superset=False, inverse=inverse, backend=backend)
     return v
 
 
@@ -155,3 +158,71 @@ def _clean(frame: Frame, masses: NDArray[np.float64], source: str) -> MassFuncti
     return MassFunction._from_arrays(
         frame, np.arange(masses.shape[0], dtype=np.uint64), masses / total
     )
+
+
+def conjunctive_weights(m: MassFunction) -> NDArray[np.float64]:
+    """Return the conjunctive weight function w of a non-dogmatic assignment.
+
+    w(A) = product over B ⊇ A of q(B) ** ((-1) ** (|B| - |A| + 1)) for A ≠ Omega, so that
+    m is the conjunctive combination of the simple assignments {A: 1 - w(A), Omega: w(A)}
+    (a weight above 1 is a "negative" simple assignment). Computed in log space:
+    ln w = -(Möbius inverse of ln q).
+
+    Returns
+    -------
+    ndarray, shape (2**n,), float64
+        Indexed by mask; the entry of Omega, which has no weight, is set to 1.
+
+    Raises
+    ------
+    InvalidMassError
+        When m(Omega) = 0 (m is dogmatic): some q(B) is 0 and the weights are undefined.
+
+    References
+    ----------
+    Smets, P. (1995). The canonical decomposition of a weighted belief. IJCAI.
+    Denoeux, T. (2008). Artificial Intelligence 172, 234-264.
+
+    Examples
+    --------
+    >>> frame = Frame(["a", "b"])
+    >>> conjunctive_weights(MassFunction(frame, {"a": 0.6, frame.full: 0.4})).tolist()
+    [1.0, 0.4, 1.0, 1.0]
+    """
+    if m[m.frame.full] <= 0.0:
+        msg = "the conjunctive weights are defined only when m(Omega) > 0 (non-dogmatic m)"
+        raise InvalidMassError(msg)
+    log_w = -superset_sum(np.log(commonality(m)), inverse=True)
+    log_w[m.frame.full] = 0.0
+    return np.exp(log_w)
+
+
+def from_conjunctive_weights(frame: Frame, weights: ArrayLike) -> MassFunction:
+    """Return the assignment whose conjunctive weight function is ``weights``.
+
+    m = ∩ over A ≠ Omega of {A: 1 - w(A), Omega: w(A)}; its commonality is
+    q(C) = product of w(B) over B ≠ Omega with C ⊄ B. The entry of Omega is ignored.
+    Round-off of the logarithms is cleaned: masses below 1e-12 of the largest are zero.
+
+    Examples
+    --------
+    >>> frame = Frame(["a", "b"])
+    >>> print(from_conjunctive_weights(frame, [1.0, 0.4, 1.0, 1.0]).format())
+    {a}=0.6;{a,b}=0.4
+    """
+    w = np.array(weights, dtype=np.float64)
+    if w.shape != (1 << len(frame),) or not np.all(np.isfinite(w)) or np.any(w <= 0.0):
+        msg = f"weights must be {1 << len(frame)} finite positive numbers indexed by mask"
+        raise InvalidMassError(msg)
+    log_w = np.log(w)
+    log_w[frame.full] = 0.0
+    q = np.exp(log_w.sum() - superset_sum(log_w))
+    masses = superset_sum(q, inverse=True)
+    scale = float(np.abs(masses).max())
+    if np.any(masses < -1e-9 * scale):
+        msg = "the weights do not give a mass function (negative masses)"
+        raise InvalidMassError(msg)
+    masses = np.where(masses < 1e-12 * scale, 0.0, masses)  # round-off of exp and log
+    masses /= masses.sum()
+    index = np.flatnonzero(masses)
+    return MassFunction._from_arrays(frame, index.astype(np.uint64), masses[index])
