@@ -7,7 +7,7 @@ import pytest
 from numpy.testing import assert_allclose
 
 from tbmap.belief import subset_sum, superset_sum
-from tbmap.belief._kernels import numba_available
+from tbmap.belief._kernels import numba_installed
 
 
 def _reference(v: np.ndarray, superset: bool) -> np.ndarray:
@@ -25,7 +25,7 @@ BACKENDS = [
     pytest.param(
         "numba",
         marks=pytest.mark.skipif(
-            not numba_available(), reason="numba, the optional accelerator, is not installed"
+            not numba_installed(), reason="numba, the optional accelerator, is not installed"
         ),
     ),
 ]

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import itertools
+from collections.abc import Iterator
 from fractions import Fraction
 
 import numpy as np
@@ -22,8 +23,19 @@ from tbmap.belief import (
     plausibility,
 )
 from tbmap.belief import combination as rules
+from tbmap.belief._kernels import numba_installed, set_numba
 
 Exact = dict[int, Fraction]
+
+
+@pytest.fixture(params=["numpy", "numba"])
+def belief_kernels(request: pytest.FixtureRequest) -> Iterator[str]:
+    """Run a test with the numpy code paths, then with the numba kernels."""
+    if request.param == "numba" and not numba_installed():
+        pytest.skip("numba, the optional accelerator, is not installed")
+    previous = set_numba(request.param == "numba")
+    yield request.param
+    set_numba(previous)
 
 
 def random_mass(frame: Frame, focal: int, rng: np.random.Generator) -> MassFunction:
@@ -63,6 +75,7 @@ def exact_conjunctive(masses: list[MassFunction]) -> Exact:
 
 
 @pytest.mark.parametrize("n", [1, 2, 3, 4])
+@pytest.mark.usefixtures("belief_kernels")
 def test_rules_match_brute_force_over_all_pairs_of_subsets(n: int) -> None:
     rng = np.random.default_rng(n)
     frame = Frame([f"e{i}" for i in range(n)])
@@ -103,11 +116,13 @@ def _sparse(ms: list[MassFunction]) -> MassFunction:
 
 
 @pytest.mark.parametrize(("n", "count", "focal"), [(3, 2, 5), (6, 2, 40), (8, 3, 30), (10, 5, 8)])
+@pytest.mark.usefixtures("belief_kernels")
 def test_sparse_and_dense_paths_agree(n: int, count: int, focal: int) -> None:
     rng = np.random.default_rng(100 * n + count)
     frame = Frame([f"e{i}" for i in range(n)])
     ms = [random_mass(frame, focal, rng) for _ in range(count)]
     sparse = _sparse(ms)
+    assert conjunctive(*ms).max_abs_difference(sparse) < 1e-12
     dense = rules._dense_product(n, _operands(ms))
     assert dense is not None, "the dense path refused a well-conditioned case"
     dense_m = MassFunction._from_arrays(frame, *dense)
@@ -116,6 +131,7 @@ def test_sparse_and_dense_paths_agree(n: int, count: int, focal: int) -> None:
         assert dense_m[k] == pytest.approx(v, rel=1e-9, abs=1e-15)
 
 
+@pytest.mark.usefixtures("belief_kernels")
 def test_conjunctive_takes_the_dense_path_when_it_is_cheaper() -> None:
     rng = np.random.default_rng(5)
     frame = Frame([f"e{i}" for i in range(8)])
@@ -127,6 +143,7 @@ def test_conjunctive_takes_the_dense_path_when_it_is_cheaper() -> None:
     assert not rules._prefer_dense(15, 8, 8, 1)
 
 
+@pytest.mark.usefixtures("belief_kernels")
 def test_team_of_100_near_total_conflict_keeps_betp_exact() -> None:
     # Conflict 1 - 1e-20: 1 - K is 0.0 in floating point, so dividing by it fails;
     # the sum of the non-empty masses does not.
@@ -143,18 +160,20 @@ def test_team_of_100_near_total_conflict_keeps_betp_exact() -> None:
     assert combined.conflict == pytest.approx(1.0)
     for k, v in exact.items():
         if k:
-            assert combined[k] == pytest.approx(float(v), rel=1e-12)
+            assert combined[k] == pytest.approx(float(v), rel=1e-12, abs=0)
     betp = pignistic(combined)
     exact_betp = {
         name: sum(v / k.bit_count() for k, v in exact.items() if k >> i & 1) / nonempty
         for i, name in enumerate(frame)
     }
     for name in frame:
-        assert betp[name] == pytest.approx(float(exact_betp[name]), rel=1e-12)
+        assert betp[name] == pytest.approx(float(exact_betp[name]), rel=1e-12, abs=0)
     normalised = dempster(*team)
-    assert normalised[["b"]] == pytest.approx(float(exact[2] / nonempty), rel=1e-12)
+    assert betp["b"] < 1e-20  # tiny, and still right to 12 digits
+    assert normalised[["b"]] == pytest.approx(float(exact[2] / nonempty), rel=1e-12, abs=0)
 
 
+@pytest.mark.usefixtures("belief_kernels")
 def test_the_dense_path_refuses_when_it_would_lose_a_tiny_mass() -> None:
     # m(a) = 1e-25 under m(a, b) ~ 1: the inverse transform gets m(a) as q(a) - q(a, b),
     # a difference of two numbers near 1, so it cannot know m(a) to any precision.
@@ -164,10 +183,11 @@ def test_the_dense_path_refuses_when_it_would_lose_a_tiny_mass() -> None:
     assert rules._dense_product(3, _operands([m1, m2])) is None
     exact = exact_conjunctive([m1, m2])
     combined = conjunctive(m1, m2)
-    assert combined[["a"]] == pytest.approx(float(exact[1]), rel=1e-15)
+    assert combined[["a"]] == pytest.approx(float(exact[1]), rel=1e-15, abs=0)
 
 
 @pytest.mark.parametrize("seed", range(6))
+@pytest.mark.usefixtures("belief_kernels")
 def test_whatever_the_dense_path_returns_is_certified(seed: int) -> None:
     # Masses spread over many orders of magnitude; the dense path either refuses or
     # returns the exact support with every mass within 1e-6 of the exact value.
@@ -185,7 +205,7 @@ def test_whatever_the_dense_path_returns_is_certified(seed: int) -> None:
         result = MassFunction._from_arrays(frame, *dense)
         assert set(result.focal) == set(exact)
         for k, v in exact.items():
-            assert result[k] == pytest.approx(float(v), rel=1e-6 if k else 0, abs=1e-10)
+            assert result[k] == pytest.approx(float(v), rel=1e-6 if k else 0, abs=0 if k else 1e-10)
     auto = conjunctive(*team)
     assert set(auto.focal) == set(exact)
     for k, v in exact.items():

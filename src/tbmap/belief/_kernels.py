@@ -19,7 +19,14 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["NUMBA_MIN_SIZE", "numba_available", "transform_rows"]
+__all__ = [
+    "NUMBA_MIN_SIZE",
+    "numba_available",
+    "numba_installed",
+    "set_numba",
+    "sparse_steps",
+    "transform_rows",
+]
 
 NUMBA_MIN_SIZE = 1 << 12
 """Shorter vectors take the numpy path: the compiled kernel would not pay its call cost."""
@@ -62,9 +69,28 @@ def _numpy_rows(rows: NDArray[np.float64], n: int, superset: bool, inverse: bool
             np.add(target, source, out=target)
 
 
-@functools.cache
+_enabled = [os.environ.get("TBMAP_NUMBA", "1") != "0"]
+
+
+def set_numba(enabled: bool) -> bool:
+    """Use (or stop using) the numba kernels when installed; return the previous setting."""
+    previous = _enabled[0]
+    _enabled[0] = enabled
+    return previous
+
+
+def numba_installed() -> bool:
+    """Return whether numba can be imported (whether or not it is in use)."""
+    return _compiled_transform() is not None
+
+
 def _numba_kernel() -> Callable[..., Any] | None:
-    if os.environ.get("TBMAP_NUMBA", "1") == "0" or importlib.util.find_spec("numba") is None:
+    return _compiled_transform() if _enabled[0] else None
+
+
+@functools.cache
+def _compiled_transform() -> Callable[..., Any] | None:
+    if importlib.util.find_spec("numba") is None:
         return None
     import numba  # optional accelerator, imported on first use
 
@@ -119,3 +145,82 @@ def transform_rows(
         kernel(rows, n, superset, inverse, _BLOCK_BITS)
     else:
         _numpy_rows(rows, n, superset, inverse)
+
+
+def _numba_sparse() -> Callable[..., Any] | None:
+    return _compiled_sparse() if _numba_kernel() is not None else None
+
+
+@functools.cache
+def _compiled_sparse() -> Callable[..., Any] | None:
+    if _compiled_transform() is None:
+        return None
+    import numba
+
+    @numba.njit(cache=True, nogil=True)
+    def kernel(
+        masks: Any, values: Any, offsets: Any, limits: Any, scratch: Any, seen: Any
+    ) -> tuple[Any, Any, int]:
+        # Operand i is masks[offsets[i]:offsets[i + 1]]. Step i runs while the number of
+        # pairs is at most limits[i]; equal sets are summed in the dense ``scratch``.
+        current_m = masks[offsets[0] : offsets[1]].copy()
+        current_v = values[offsets[0] : offsets[1]].copy()
+        count = offsets.size - 1
+        for i in range(1, count):
+            other_m = masks[offsets[i] : offsets[i + 1]]
+            other_v = values[offsets[i] : offsets[i + 1]]
+            pairs = current_m.size * other_m.size
+            if pairs > limits[i]:
+                return current_m, current_v, i
+            touched = np.empty(pairs, dtype=np.int64)
+            t = 0
+            for x in range(current_m.size):
+                a = current_m[x]
+                va = current_v[x]
+                for y in range(other_m.size):
+                    c = a & other_m[y]
+                    if not seen[c]:
+                        seen[c] = True
+                        touched[t] = c
+                        t += 1
+                    scratch[c] += va * other_v[y]
+            sets = np.sort(touched[:t])
+            sums = np.empty(t, dtype=np.float64)
+            kept = 0
+            for j in range(t):
+                c = sets[j]
+                if scratch[c] > 0.0:
+                    sets[kept] = c
+                    sums[kept] = scratch[c]
+                    kept += 1
+                scratch[c] = 0.0
+                seen[c] = False
+            current_m = sets[:kept].copy()
+            current_v = sums[:kept].copy()
+        return current_m, current_v, count
+
+    return kernel
+
+
+def sparse_steps(
+    operands: list[tuple[NDArray[np.uint64], NDArray[np.float64]]],
+    n: int,
+    limits: NDArray[np.int64],
+) -> tuple[NDArray[np.uint64], NDArray[np.float64], int] | None:
+    """Run the sparse conjunctive steps in the numba kernel; None without numba.
+
+    Step ``i`` (combining the result so far with ``operands[i]``) runs while its number of
+    pairs of focal sets is at most ``limits[i]``; returns the result so far and the index
+    of the first operand not combined. Needs n <= 22 (a dense scratch of 2**n floats).
+    """
+    kernel = _numba_sparse()
+    if kernel is None or n > 22:
+        return None
+    sizes = np.array([len(m) for m, _ in operands], dtype=np.int64)
+    offsets = np.concatenate([[0], np.cumsum(sizes)]).astype(np.int64)
+    masks = np.concatenate([m.view(np.int64) for m, _ in operands])
+    values = np.concatenate([v for _, v in operands])
+    scratch = np.zeros(1 << n)
+    seen = np.zeros(1 << n, dtype=np.bool_)
+    result_m, result_v, done = kernel(masks, values, offsets, limits, scratch, seen)
+    return result_m.view(np.uint64), result_v, int(done)

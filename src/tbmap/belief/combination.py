@@ -31,11 +31,13 @@ belief functions induced by nondistinct bodies of evidence. Artificial Intellige
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections import defaultdict
+from collections.abc import Iterable, Mapping, Sequence
 
 import numpy as np
 from numpy.typing import NDArray
 
+from tbmap.belief._kernels import numba_available, sparse_steps
 from tbmap.belief.frame import Frame
 from tbmap.belief.mass import MassFunction, check_same_frame
 from tbmap.belief.transforms import conjunctive_weights, from_conjunctive_weights, superset_sum
@@ -63,7 +65,10 @@ _EXACT_COUNT = float(2**52)
 _SPARSE_PAIR_S = 6e-9
 _DENSE_ELEMENT_S = 1.0e-9
 _DENSE_OVERHEAD_S = 2e-4
+_COMPILED_PAIR_S = 3e-9
 _UNIT_ROUNDOFF = 2.0**-53
+# Up to this many pairs of focal sets a step runs in plain Python.
+_PYTHON_PAIRS = 256
 
 
 def _aggregate(n: int, sets: NDArray[np.uint64] | NDArray[np.int64], products: Values) -> Operand:
@@ -150,21 +155,101 @@ def _dense_product(n: int, operands: Sequence[Operand]) -> Operand | None:
     return current
 
 
-def _intersections(frame: Frame, operands: Sequence[Operand]) -> Operand:
-    """The conjunctive combination of sparse operands, path chosen by size."""
+def _pairwise_small(
+    current: Mapping[int, float], other: Iterable[tuple[int, float]]
+) -> dict[int, float]:
+    """The sparse step in plain Python: cheaper than numpy's call overhead for few pairs."""
+    out: defaultdict[int, float] = defaultdict(float)
+    pairs = list(other)
+    for a, va in current.items():
+        for b, vb in pairs:
+            out[a & b] += va * vb
+    return out
+
+
+def _to_arrays(current: dict[int, float]) -> Operand:
+    keys = sorted(current)
+    masks = np.fromiter(keys, dtype=np.uint64, count=len(keys))
+    values = np.fromiter((current[k] for k in keys), dtype=np.float64, count=len(keys))
+    return masks, values
+
+
+def _intersections(frame: Frame, operands: Sequence[Operand]) -> Operand | dict[int, float]:
+    """The conjunctive combination of sparse operands, path chosen by size.
+
+    Returns sorted unique masks and their masses, or a dict when the result is small.
+    """
     n = len(frame)
-    current = operands[0]
+    if numba_available() and n <= 22:
+        return _intersections_compiled(n, operands)
+    current: Operand | None = operands[0]
+    small: dict[int, float] | None = None  # the current result, while it is small
+    size = len(operands[0][0])
     dense_failed = False
     rest_sizes = sum(len(op[0]) for op in operands[1:])
     for i in range(1, len(operands)):
-        if not dense_failed and _prefer_dense(n, len(current[0]), rest_sizes, len(operands) - i):
-            result = _dense_product(n, [current, *operands[i:]])
-            if result is not None:
-                return result
-            dense_failed = True
-        current = _pairwise(n, current, operands[i], np.bitwise_and)
-        rest_sizes -= len(operands[i][0])
+        step = len(operands[i][0])
+        if size * step <= _PYTHON_PAIRS:
+            if small is None:
+                assert current is not None
+                small = dict(zip(current[0].tolist(), current[1].tolist(), strict=True))
+            other = zip(operands[i][0].tolist(), operands[i][1].tolist(), strict=True)
+            small = _pairwise_small(small, other)
+            current, size = None, len(small)
+        else:
+            if current is None:
+                assert small is not None
+                current, small = _to_arrays(small), None
+            if not dense_failed and _prefer_dense(n, size, rest_sizes, len(operands) - i):
+                result = _dense_product(n, [current, *operands[i:]])
+                if result is not None:
+                    return result
+                dense_failed = True
+            current = _pairwise(n, current, operands[i], np.bitwise_and)
+            size = len(current[0])
+        rest_sizes -= step
+    if current is None:
+        assert small is not None
+        return small
     return current
+
+
+def _intersections_compiled(n: int, operands: Sequence[Operand]) -> Operand:
+    """As :func:`_intersections`, the sparse steps in the numba kernel."""
+    count = len(operands)
+    unlimited = np.full(count, np.iinfo(np.int64).max, dtype=np.int64)
+    limits = unlimited.copy()
+    if n <= _MAX_DENSE_ELEMENTS:
+        # A step whose pairs cost more than its share of the dense path for the rest
+        # stops the kernel, and the dense path is tried.
+        for i in range(1, count):
+            rest = count - i
+            dense = (
+                _DENSE_OVERHEAD_S + (2 * (rest + 1) + 3) * max(n, 4) * (1 << n) * _DENSE_ELEMENT_S
+            )
+            limits[i] = int(dense / _COMPILED_PAIR_S / rest)
+    steps = sparse_steps(list(operands), n, limits)
+    assert steps is not None
+    masks, values, done = steps
+    if done == count:
+        return masks, values
+    rest_operands: list[Operand] = [(masks, values), *operands[done:]]
+    result = _dense_product(n, rest_operands)
+    if result is not None:
+        return result
+    steps = sparse_steps(rest_operands, n, unlimited[: len(rest_operands)])
+    assert steps is not None
+    return steps[0], steps[1]
+
+
+def _build(frame: Frame, result: Operand | dict[int, float], flip: int = 0) -> MassFunction:
+    """The mass function of a result of :func:`_intersections`, masks XOR ``flip``."""
+    if isinstance(result, dict):
+        if flip:
+            result = {k ^ flip: v for k, v in result.items()}
+        return MassFunction._trusted(frame, {k: result[k] for k in sorted(result) if result[k] > 0})
+    masks, values = result
+    return MassFunction._from_arrays(frame, masks ^ np.uint64(flip) if flip else masks, values)
 
 
 def _operands(masses: Sequence[MassFunction]) -> list[Operand]:
@@ -201,8 +286,18 @@ def conjunctive(*masses: MassFunction) -> MassFunction:
     frame = check_same_frame(masses)
     if len(masses) == 1:
         return masses[0]
-    masks, values = _intersections(frame, _operands(masses))
-    return MassFunction._from_arrays(frame, masks, values)
+    # Small steps straight on the focal dicts: no conversion for the common tiny case.
+    small: Mapping[int, float] = masses[0].focal
+    i = 1
+    # With the compiled kernel, plain Python only for a single small pair.
+    python = len(masses) == 2 or not numba_available()
+    while python and i < len(masses) and len(small) * len(masses[i]) <= _PYTHON_PAIRS:
+        small = _pairwise_small(small, masses[i].focal.items())
+        i += 1
+    if i == len(masses):
+        return _build(frame, dict(small))
+    first = _to_arrays(dict(small)) if i > 1 else (masses[0].masks, masses[0].values)
+    return _build(frame, _intersections(frame, [first, *_operands(masses[i:])]))
 
 
 def disjunctive(*masses: MassFunction) -> MassFunction:
@@ -236,8 +331,7 @@ def disjunctive(*masses: MassFunction) -> MassFunction:
         return masses[0]
     full = np.uint64(frame.full)
     operands = [(m.masks ^ full, m.values) for m in masses]
-    masks, values = _intersections(frame, operands)
-    return MassFunction._from_arrays(frame, masks ^ full, values)
+    return _build(frame, _intersections(frame, operands), frame.full)
 
 
 def normalize(m: MassFunction) -> MassFunction:

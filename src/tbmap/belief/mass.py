@@ -46,8 +46,8 @@ class MassFunction:
 
     _frame: Frame
     _focal: Mapping[int, float] | None  # built from the arrays on first use
-    _masks: NDArray[np.uint64]
-    _values: NDArray[np.float64]
+    _masks: NDArray[np.uint64] | None  # built from the dict on first use
+    _values: NDArray[np.float64] | None
 
     def __init__(self, frame: Frame, masses: Mapping[Any, float]) -> None:
         if not isinstance(frame, Frame):
@@ -133,7 +133,7 @@ class MassFunction:
             msg = f"a dense vector on {len(self._frame)} elements would not fit in memory"
             raise InvalidMassError(msg)
         v = np.zeros(1 << len(self._frame))
-        v[self._masks.astype(np.int64)] = self._values
+        v[self.masks.astype(np.int64)] = self.values
         return v
 
     # --- access -------------------------------------------------------------------------
@@ -151,7 +151,7 @@ class MassFunction:
     def _focal_map(self) -> Mapping[int, float]:
         focal = self._focal
         if focal is None:
-            mapping = dict(zip(self._masks.tolist(), self._values.tolist(), strict=True))
+            mapping = dict(zip(self.masks.tolist(), self.values.tolist(), strict=True))
             focal = MappingProxyType(mapping)
             object.__setattr__(self, "_focal", focal)
         return focal
@@ -159,16 +159,31 @@ class MassFunction:
     @property
     def conflict(self) -> float:
         """The mass of the empty set: in the TBM, the conflict between the sources."""
-        return float(self._values[0]) if self._masks.size and self._masks[0] == 0 else 0.0
+        if self._focal is not None:
+            return self._focal.get(0, 0.0)
+        masks = self.masks
+        return float(self.values[0]) if masks.size and masks[0] == 0 else 0.0
 
     @property
     def masks(self) -> NDArray[np.uint64]:
         """The focal sets' masks as a read-only array, sorted."""
+        if self._masks is None:
+            focal = self._focal_map()
+            masks = np.fromiter(focal.keys(), dtype=np.uint64, count=len(focal))
+            values = np.fromiter(focal.values(), dtype=np.float64, count=len(focal))
+            masks.flags.writeable = False
+            values.flags.writeable = False
+            object.__setattr__(self, "_masks", masks)
+            object.__setattr__(self, "_values", values)
+            return masks
         return self._masks
 
     @property
     def values(self) -> NDArray[np.float64]:
         """The focal sets' masses as a read-only array, in the order of :attr:`masks`."""
+        if self._values is None:
+            self.masks  # noqa: B018  (builds both arrays)
+        assert self._values is not None
         return self._values
 
     def __getitem__(self, subset: Subset) -> float:
@@ -178,7 +193,7 @@ class MassFunction:
         return iter(self._focal_map())
 
     def __len__(self) -> int:
-        return int(self._masks.size)
+        return len(self._focal) if self._focal is not None else int(self.masks.size)
 
     def __setattr__(self, name: str, value: object) -> None:
         msg = "MassFunction is immutable"
@@ -292,14 +307,10 @@ class MassFunction:
 
 
 def _init(m: MassFunction, frame: Frame, focal: dict[int, float]) -> None:
-    masks = np.fromiter(focal.keys(), dtype=np.uint64, count=len(focal))
-    values = np.fromiter(focal.values(), dtype=np.float64, count=len(focal))
-    masks.flags.writeable = False
-    values.flags.writeable = False
     object.__setattr__(m, "_frame", frame)
     object.__setattr__(m, "_focal", MappingProxyType(focal))
-    object.__setattr__(m, "_masks", masks)
-    object.__setattr__(m, "_values", values)
+    object.__setattr__(m, "_masks", None)
+    object.__setattr__(m, "_values", None)
 
 
 def check_same_frame(masses: Iterable[MassFunction]) -> Frame:

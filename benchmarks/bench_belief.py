@@ -1,0 +1,245 @@
+"""The belief core against a plain dict implementation and the peer libraries on PyPI.
+
+Cases: the conjunctive combination of two assignments with k = 8, 64, 512 random focal
+sets on frames of n = 5, 15, 20 elements (k is at most 2**n), and of teams of R = 2, 10,
+100 assignments with 4 to 8 random focal sets each on the 15-element frame. Every
+implementation's answer is checked against tbmap's (largest absolute difference of any
+mass at most 1e-9); a disagreement is printed, not hidden. Then one dense fast Möbius
+transform at n = 20 against the memory-bandwidth bound measured in the same run, and the
+pignistic probability of a team of 100 whose conflict is 1 - 1e-20 against an exact
+(rational) reference.
+
+Peers (the ``bench`` extra): ``pybelief`` (``MassFunction.combine_conjunctive``, sparse
+bitmask dicts) and ``py-dempster-shafer`` (``pyds``; ``combine_conjunctive(...,
+normalization=False)``, dicts of frozensets). A peer that is not installed is skipped.
+"""
+
+from __future__ import annotations
+
+import functools
+import importlib.util
+import statistics
+import time
+from collections.abc import Callable
+from fractions import Fraction
+from typing import Any
+
+import numpy as np
+
+from tbmap.belief import Frame, MassFunction, conjunctive, pignistic, superset_sum
+from tbmap.belief._kernels import numba_available
+
+Result = dict[int, float]
+Case = tuple[str, Frame, list[MassFunction]]
+
+AGREEMENT = 1e-9
+
+
+def _random_mass(frame: Frame, focal: int, rng: np.random.Generator) -> MassFunction:
+    masks = rng.choice(np.arange(1, frame.full + 1), size=min(focal, frame.full), replace=False)
+    weights = rng.dirichlet(np.ones(masks.size))
+    return MassFunction(frame, dict(zip(masks.tolist(), weights.tolist(), strict=True)))
+
+
+def _cases(rng: np.random.Generator) -> list[Case]:
+    cases: list[Case] = []
+    for n in (5, 15, 20):
+        frame = Frame([f"e{i}" for i in range(n)])
+        for k in sorted({min(k, frame.full) for k in (8, 64, 512)}):  # 31 sets on n = 5
+            ms = [_random_mass(frame, k, rng) for _ in range(2)]
+            cases.append((f"n={n} k={k} R=2", frame, ms))
+    frame = Frame([f"e{i}" for i in range(15)])
+    for count in (2, 10, 100):
+        team = [_random_mass(frame, int(rng.integers(4, 9)), rng) for _ in range(count)]
+        cases.append((f"n=15 k=4..8 R={count}", frame, team))
+    return cases
+
+
+# --- implementations: each takes the prepared inputs and returns mask -> mass -----------
+
+
+def _plain_dict(ms: list[dict[frozenset[int], float]]) -> dict[frozenset[int], float]:
+    """The common way in Python: dicts of frozensets, every pair of focal sets."""
+    result = ms[0]
+    for m in ms[1:]:
+        out: dict[frozenset[int], float] = {}
+        for a, va in result.items():
+            for b, vb in m.items():
+                c = a & b
+                out[c] = out.get(c, 0.0) + va * vb
+        result = out
+    return result
+
+
+def _numpy_fmt(frame: Frame, ms: list[MassFunction]) -> Result:
+    """A plain numpy fast Möbius transform: product of commonalities, one inverse."""
+    q = np.prod(superset_sum(np.stack([m.to_dense() for m in ms]), backend="numpy"), axis=0)
+    m = superset_sum(q, inverse=True, backend="numpy")
+    nonzero = np.flatnonzero(m)
+    return dict(zip(nonzero.tolist(), m[nonzero].tolist(), strict=True))
+
+
+def _to_frozen(frame: Frame, m: MassFunction) -> dict[frozenset[int], float]:
+    return {frozenset(i for i in range(len(frame)) if k >> i & 1): v for k, v in m.focal.items()}
+
+
+def _from_frozen(result: dict[Any, float], index: dict[Any, int]) -> Result:
+    out: Result = {}
+    for s, v in result.items():
+        mask = sum(1 << index[e] for e in s)
+        out[mask] = out.get(mask, 0.0) + v
+    return out
+
+
+def _implementations(frame: Frame, ms: list[MassFunction]) -> dict[str, Callable[[], Result]]:
+    index = {i: i for i in range(len(frame))}
+    frozen = [_to_frozen(frame, m) for m in ms]
+    impls: dict[str, Callable[[], Result]] = {
+        "tbmap": lambda: dict(conjunctive(*ms).focal),
+        "plain dict": lambda: _from_frozen(_plain_dict(frozen), index),
+    }
+    impls["numpy FMT"] = lambda: _numpy_fmt(frame, ms)
+    if importlib.util.find_spec("pybelief") is not None:
+        import pybelief
+
+        peer = [pybelief.MassFunction(list(frame), dict(m.focal)) for m in ms]
+        impls["pybelief"] = lambda: functools.reduce(
+            lambda a, b: a.combine_conjunctive(b), peer
+        ).focal_elements()
+    if importlib.util.find_spec("pyds") is not None:
+        import pyds
+
+        peer_ds = [pyds.MassFunction(f) for f in frozen]
+        impls["pyds"] = lambda: _from_frozen(
+            peer_ds[0].combine_conjunctive(peer_ds[1:], normalization=False), index
+        )
+    return impls
+
+
+def _median_ms(function: Callable[[], Result], reps: int, budget_s: float) -> tuple[float, Result]:
+    times, result = [], function()
+    spent = 0.0
+    while len(times) < reps and (spent < budget_s or len(times) < 1):
+        start = time.perf_counter()
+        result = function()
+        times.append(time.perf_counter() - start)
+        spent += times[-1]
+    return statistics.median(times) * 1e3, result
+
+
+def _max_difference(a: Result, b: Result) -> float:
+    return max((abs(a.get(k, 0.0) - b.get(k, 0.0)) for k in set(a) | set(b)), default=0.0)
+
+
+def _combination_table(quick: bool) -> None:
+    reps, budget = (3, 0.3) if quick else (15, 2.0)
+    rng = np.random.default_rng(2024)
+    columns = ["tbmap", "plain dict", "numpy FMT", "pybelief", "pyds"]
+    print("conjunctive combination, median ms (repetitions: up to", reps, "a case)\n")
+    print("| case | " + " | ".join(columns) + " | fastest other | its time / tbmap's |")
+    print("|---" * (len(columns) + 3) + "|")
+    problems: list[str] = []
+    for label, frame, ms in _cases(rng):
+        impls = _implementations(frame, ms)
+        timings: dict[str, float] = {}
+        ours: Result = {}
+        for name in columns:
+            if name not in impls:
+                continue
+            timings[name], result = _median_ms(impls[name], reps, budget)
+            if name == "tbmap":
+                ours = result
+            elif (difference := _max_difference(ours, result)) > AGREEMENT:
+                problems.append(f"{label}: {name} differs from tbmap by {difference:.3g}")
+        others = {k: v for k, v in timings.items() if k != "tbmap"}
+        best = min(others, key=others.__getitem__)
+        cells = [f"{timings[c]:.3g}" if c in timings else "-" for c in columns]
+        ratio = others[best] / timings["tbmap"]
+        print(f"| {label} | " + " | ".join(cells) + f" | {best} | {ratio:.2f} |")
+    print()
+    print("answers:", "all agree with tbmap to 1e-9" if not problems else "")
+    for problem in problems:
+        print("  DISAGREES:", problem)
+
+
+def _bandwidth(quick: bool) -> None:
+    n = 20
+    reps = 5 if quick else 21
+    vector = np.random.default_rng(0).random(1 << n)
+    scratch = vector.copy()
+
+    def once(function: Callable[[], object]) -> float:
+        times = []
+        for _ in range(reps):
+            start = time.perf_counter()
+            function()
+            times.append(time.perf_counter() - start)
+        return statistics.median(times) * 1e3
+
+    pass_ms = once(lambda: np.multiply(scratch, 1.0, out=scratch))  # read + write once
+    bound = n * pass_ms
+    print(f"\none dense fast Möbius transform, n = {n} (2**{n} float64, {8 << n >> 20} MiB)\n")
+    print("| transform | median ms | bandwidth bound ms | ratio |")
+    print("|---|---|---|---|")
+    backends = ["numpy"] + (["numba"] if numba_available() else [])
+    for backend in backends:
+        superset_sum(vector, backend=backend)  # compile / warm up
+        ms = once(lambda backend=backend: superset_sum(vector, backend=backend))
+        print(f"| superset_sum ({backend}) | {ms:.3g} | {bound:.3g} | {ms / bound:.2f} |")
+    print(f"\n(bound = {n} x {pass_ms:.3g} ms, the median of one in-place multiply of the vector)")
+
+
+def _near_total_conflict() -> None:
+    frame = Frame(["a", "b", "c"])
+    rng = np.random.default_rng(7)
+    team = []
+    for _ in range(100):
+        p = float(rng.uniform(0.55, 0.7))
+        team.append(MassFunction(frame, {"a": p, "b": 0.99 - p, frame.full: 0.01}))
+    exact: dict[int, Fraction] = {k: Fraction(v) for k, v in team[0].focal.items()}
+    for m in team[1:]:
+        nxt: dict[int, Fraction] = {}
+        for a, va in exact.items():
+            for b, vb in m.focal.items():
+                nxt[a & b] = nxt.get(a & b, Fraction(0)) + va * Fraction(vb)
+        exact = nxt
+    total = sum(v for k, v in exact.items() if k)
+    exact_b = float(sum(v / k.bit_count() for k, v in exact.items() if k & 2) / total)
+    print(f"\nteam of 100, conflict 1 - {float(total):.3g}: BetP(b) (exact {exact_b:.6g})\n")
+    print("| implementation | BetP(b) | relative error |")
+    print("|---|---|---|")
+    ours = _show(lambda: pignistic(conjunctive(*team))["b"])
+    rows: list[tuple[str, float | str]] = [("tbmap", ours)]
+    if importlib.util.find_spec("pybelief") is not None:
+        import pybelief
+
+        peer = [pybelief.MassFunction(list(frame), dict(m.focal)) for m in team]
+        combined = functools.reduce(lambda x, y: x.combine_conjunctive(y), peer)
+        rows.append(("pybelief", _show(lambda: combined.pignistic()["b"])))
+    if importlib.util.find_spec("pyds") is not None:
+        import pyds
+
+        ds = [pyds.MassFunction(_to_frozen(frame, m)) for m in team]
+        joint = ds[0].combine_conjunctive(ds[1:], normalization=False)
+        rows.append(("pyds", _show(lambda: joint.pignistic()[frozenset({1})])))
+    for name, value in rows:
+        if isinstance(value, float):
+            print(f"| {name} | {value:.6g} | {abs(value - exact_b) / exact_b:.2g} |")
+        else:
+            print(f"| {name} | {value} | - |")
+
+
+def _show(function: Callable[[], float]) -> float | str:
+    try:
+        return float(function())
+    except Exception as exc:  # a peer's failure is a result to report
+        return f"fails: {type(exc).__name__}: {exc}"
+
+
+def run(quick: bool) -> None:
+    """Print the tables: combinations, the transform's bandwidth ratio, near-total conflict."""
+    accel = "numba kernel" if numba_available() else "numpy only (numba not installed)"
+    print(f"tbmap transforms: {accel}; numpy {np.__version__}\n")
+    _combination_table(quick)
+    _bandwidth(quick)
+    _near_total_conflict()
