@@ -27,7 +27,7 @@ from typing import Any
 import numpy as np
 
 from tbmap.belief import Frame, MassFunction, conjunctive, pignistic, superset_sum
-from tbmap.belief._kernels import numba_available
+from tbmap.belief._kernels import numba_available, set_numba
 
 Result = dict[int, float]
 Case = tuple[str, Frame, list[MassFunction]]
@@ -79,6 +79,15 @@ def _numpy_fmt(frame: Frame, ms: list[MassFunction]) -> Result:
     return dict(zip(nonzero.tolist(), m[nonzero].tolist(), strict=True))
 
 
+def _without_numba(function: Callable[[], MassFunction]) -> MassFunction:
+    """Run ``function`` on tbmap's numpy paths only."""
+    previous = set_numba(False)
+    try:
+        return function()
+    finally:
+        set_numba(previous)
+
+
 def _to_frozen(frame: Frame, m: MassFunction) -> dict[frozenset[int], float]:
     return {frozenset(i for i in range(len(frame)) if k >> i & 1): v for k, v in m.focal.items()}
 
@@ -91,32 +100,49 @@ def _from_frozen(result: dict[Any, float], index: dict[Any, int]) -> Result:
     return out
 
 
-def _implementations(frame: Frame, ms: list[MassFunction]) -> dict[str, Callable[[], Result]]:
+Timed = tuple[Callable[[], Any], Callable[[Any], Result]]
+
+
+def _implementations(frame: Frame, ms: list[MassFunction]) -> dict[str, Timed]:
+    """Each implementation: the timed call (its own result type) and the untimed conversion."""
     index = {i: i for i in range(len(frame))}
     frozen = [_to_frozen(frame, m) for m in ms]
-    impls: dict[str, Callable[[], Result]] = {
-        "tbmap": lambda: dict(conjunctive(*ms).focal),
-        "plain dict": lambda: _from_frozen(_plain_dict(frozen), index),
+
+    def ours(m: MassFunction) -> Result:
+        return dict(m.focal)
+
+    def from_frozen(result: dict[Any, float]) -> Result:
+        return _from_frozen(result, index)
+
+    def same(result: Result) -> Result:
+        return result
+
+    impls: dict[str, Timed] = {
+        "tbmap": (lambda: conjunctive(*ms), ours),
+        "tbmap numpy": (lambda: _without_numba(lambda: conjunctive(*ms)), ours),
+        "plain dict": (lambda: _plain_dict(frozen), from_frozen),
+        "numpy FMT": (lambda: _numpy_fmt(frame, ms), same),
     }
-    impls["numpy FMT"] = lambda: _numpy_fmt(frame, ms)
     if importlib.util.find_spec("pybelief") is not None:
         import pybelief
 
         peer = [pybelief.MassFunction(list(frame), dict(m.focal)) for m in ms]
-        impls["pybelief"] = lambda: functools.reduce(
-            lambda a, b: a.combine_conjunctive(b), peer
-        ).focal_elements()
+        impls["pybelief"] = (
+            lambda: functools.reduce(lambda a, b: a.combine_conjunctive(b), peer),
+            lambda result: result.focal_elements(),
+        )
     if importlib.util.find_spec("pyds") is not None:
         import pyds
 
         peer_ds = [pyds.MassFunction(f) for f in frozen]
-        impls["pyds"] = lambda: _from_frozen(
-            peer_ds[0].combine_conjunctive(peer_ds[1:], normalization=False), index
+        impls["pyds"] = (
+            lambda: peer_ds[0].combine_conjunctive(peer_ds[1:], normalization=False),
+            from_frozen,
         )
     return impls
 
 
-def _median_ms(function: Callable[[], Result], reps: int, budget_s: float) -> tuple[float, Result]:
+def _median_ms(function: Callable[[], Any], reps: int, budget_s: float) -> tuple[float, Any]:
     times, result = [], function()
     spent = 0.0
     while len(times) < reps and (spent < budget_s or len(times) < 1):
@@ -134,10 +160,14 @@ def _max_difference(a: Result, b: Result) -> float:
 def _combination_table(quick: bool) -> None:
     reps, budget = (3, 0.3) if quick else (15, 2.0)
     rng = np.random.default_rng(2024)
-    columns = ["tbmap", "plain dict", "numpy FMT", "pybelief", "pyds"]
-    print("conjunctive combination, median ms (repetitions: up to", reps, "a case)\n")
-    print("| case | " + " | ".join(columns) + " | fastest other | its time / tbmap's |")
-    print("|---" * (len(columns) + 3) + "|")
+    columns = ["tbmap", "tbmap numpy", "plain dict", "numpy FMT", "pybelief", "pyds"]
+    print("conjunctive combination, median ms (repetitions: up to", reps, "a case)")
+    print("tbmap: as installed (numba kernels when numba is); tbmap numpy: numba switched off\n")
+    print(
+        "| case | " + " | ".join(columns) + " | fastest non-tbmap | its time / tbmap's |"
+        " best peer / tbmap | best peer / tbmap numpy |"
+    )
+    print("|---" * (len(columns) + 5) + "|")
     problems: list[str] = []
     for label, frame, ms in _cases(rng):
         impls = _implementations(frame, ms)
@@ -146,16 +176,26 @@ def _combination_table(quick: bool) -> None:
         for name in columns:
             if name not in impls:
                 continue
-            timings[name], result = _median_ms(impls[name], reps, budget)
+            timed, convert = impls[name]
+            timings[name], native = _median_ms(timed, reps, budget)
+            result = convert(native)
             if name == "tbmap":
                 ours = result
             elif (difference := _max_difference(ours, result)) > AGREEMENT:
                 problems.append(f"{label}: {name} differs from tbmap by {difference:.3g}")
-        others = {k: v for k, v in timings.items() if k != "tbmap"}
+        peers = {k: v for k, v in timings.items() if k in ("pybelief", "pyds")}
+        others = {k: v for k, v in timings.items() if not k.startswith("tbmap")}
         best = min(others, key=others.__getitem__)
         cells = [f"{timings[c]:.3g}" if c in timings else "-" for c in columns]
-        ratio = others[best] / timings["tbmap"]
-        print(f"| {label} | " + " | ".join(cells) + f" | {best} | {ratio:.2f} |")
+        ratios = [others[best] / timings["tbmap"]]
+        if peers:
+            best_peer = min(peers, key=peers.__getitem__)
+            ratios += [
+                peers[best_peer] / timings["tbmap"],
+                peers[best_peer] / timings["tbmap numpy"],
+            ]
+        shown = " | ".join(f"{r:.2f}" for r in ratios)
+        print(f"| {label} | " + " | ".join(cells) + f" | {best} | {shown} |")
     print()
     print("answers:", "all agree with tbmap to 1e-9" if not problems else "")
     for problem in problems:

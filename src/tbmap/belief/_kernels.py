@@ -13,6 +13,7 @@ from __future__ import annotations
 import functools
 import importlib.util
 import os
+import threading
 from collections.abc import Callable
 from typing import Any
 
@@ -137,7 +138,10 @@ def transform_rows(
     ``backend`` is ``"auto"`` (numba for long rows when available), ``"numpy"`` or
     ``"numba"`` (raises ``RuntimeError`` when numba is not installed).
     """
-    kernel = _numba_kernel() if backend != "numpy" else None
+    if backend == "numba":
+        kernel = _compiled_transform()  # asked for by name: used even when switched off
+    else:
+        kernel = _numba_kernel() if backend == "auto" else None
     if backend == "numba" and kernel is None:
         msg = "the numba backend was asked for but numba is not installed"
         raise RuntimeError(msg)
@@ -172,6 +176,41 @@ def _compiled_sparse() -> Callable[..., Any] | None:
             pairs = current_m.size * other_m.size
             if pairs > limits[i]:
                 return current_m, current_v, i
+            if 8 * pairs < scratch.size:
+                # Few pairs for a large frame: sort them (the dense scratch would miss
+                # the cache on every pair).
+                all_sets = np.empty(pairs, dtype=np.int64)
+                all_products = np.empty(pairs, dtype=np.float64)
+                t = 0
+                for x in range(current_m.size):
+                    for y in range(other_m.size):
+                        all_sets[t] = current_m[x] & other_m[y]
+                        all_products[t] = current_v[x] * other_v[y]
+                        t += 1
+                order = np.argsort(all_sets, kind="mergesort")
+                sets = np.empty(pairs, dtype=np.int64)
+                sums = np.empty(pairs, dtype=np.float64)
+                kept = -1
+                previous = -1
+                for j in range(pairs):
+                    c = all_sets[order[j]]
+                    if c != previous:
+                        kept += 1
+                        sets[kept] = c
+                        sums[kept] = 0.0
+                        previous = c
+                    sums[kept] += all_products[order[j]]
+                kept += 1
+                # Drop sums that underflowed to zero, as the other branch does.
+                nonzero = 0
+                for j in range(kept):
+                    if sums[j] > 0.0:
+                        sets[nonzero] = sets[j]
+                        sums[nonzero] = sums[j]
+                        nonzero += 1
+                current_m = sets[:nonzero].copy()
+                current_v = sums[:nonzero].copy()
+                continue
             touched = np.empty(pairs, dtype=np.int64)
             t = 0
             for x in range(current_m.size):
@@ -202,6 +241,20 @@ def _compiled_sparse() -> Callable[..., Any] | None:
     return kernel
 
 
+_local = threading.local()
+
+
+def _scratch(n: int) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:
+    """Per-thread zeroed accumulators of 2**n entries, kept between calls (the kernel
+    leaves them zeroed), so that their pages are not faulted in again on every call."""
+    cache: dict[int, tuple[NDArray[np.float64], NDArray[np.bool_]]] = _local.__dict__.setdefault(
+        "scratch", {}
+    )
+    if n not in cache:
+        cache[n] = (np.zeros(1 << n), np.zeros(1 << n, dtype=np.bool_))
+    return cache[n]
+
+
 def sparse_steps(
     operands: list[tuple[NDArray[np.uint64], NDArray[np.float64]]],
     n: int,
@@ -220,7 +273,6 @@ def sparse_steps(
     offsets = np.concatenate([[0], np.cumsum(sizes)]).astype(np.int64)
     masks = np.concatenate([m.view(np.int64) for m, _ in operands])
     values = np.concatenate([v for _, v in operands])
-    scratch = np.zeros(1 << n)
-    seen = np.zeros(1 << n, dtype=np.bool_)
+    scratch, seen = _scratch(n)
     result_m, result_v, done = kernel(masks, values, offsets, limits, scratch, seen)
     return result_m.view(np.uint64), result_v, int(done)

@@ -180,7 +180,7 @@ def _intersections(frame: Frame, operands: Sequence[Operand]) -> Operand | dict[
     Returns sorted unique masks and their masses, or a dict when the result is small.
     """
     n = len(frame)
-    if numba_available() and n <= 22:
+    if numba_available() and n <= 22 and len(operands) > 2:  # for one pair numpy is as fast
         return _intersections_compiled(n, operands)
     current: Operand | None = operands[0]
     small: dict[int, float] | None = None  # the current result, while it is small
@@ -290,7 +290,7 @@ def conjunctive(*masses: MassFunction) -> MassFunction:
     small: Mapping[int, float] = masses[0].focal
     i = 1
     # With the compiled kernel, plain Python only for a single small pair.
-    python = len(masses) == 2 or not numba_available()
+    python = len(masses) == 2 or not numba_available() or len(frame) > 22
     while python and i < len(masses) and len(small) * len(masses[i]) <= _PYTHON_PAIRS:
         small = _pairwise_small(small, masses[i].focal.items())
         i += 1
