@@ -71,10 +71,22 @@ def _plain_dict(ms: list[dict[frozenset[int], float]]) -> dict[frozenset[int], f
     return result
 
 
+def _classic_fmt(rows: np.ndarray, inverse: bool) -> np.ndarray:
+    """The textbook numpy superset-sum transform: one strided pass a bit, in place."""
+    n = rows.shape[-1].bit_length() - 1
+    for i in range(n):
+        view = rows.reshape(rows.shape[0], -1, 2, 1 << i)
+        if inverse:
+            view[:, :, 0, :] -= view[:, :, 1, :]
+        else:
+            view[:, :, 0, :] += view[:, :, 1, :]
+    return rows
+
+
 def _numpy_fmt(frame: Frame, ms: list[MassFunction]) -> Result:
     """A plain numpy fast Möbius transform: product of commonalities, one inverse."""
-    q = np.prod(superset_sum(np.stack([m.to_dense() for m in ms]), backend="numpy"), axis=0)
-    m = superset_sum(q, inverse=True, backend="numpy")
+    q = np.prod(_classic_fmt(np.stack([m.to_dense() for m in ms]), inverse=False), axis=0)
+    m = _classic_fmt(q[None, :], inverse=True)[0]
     nonzero = np.flatnonzero(m)
     return dict(zip(nonzero.tolist(), m[nonzero].tolist(), strict=True))
 

@@ -33,7 +33,8 @@ NUMBA_MIN_SIZE = 1 << 12
 """Shorter vectors take the numpy path: the compiled kernel would not pay its call cost."""
 
 _LOW_BITS = 4  # bits done by one (2**b x 2**b) matrix product on the numpy path
-_BLOCK_BITS = 13  # the numba kernel's cache block: 2**13 float64 = 64 KiB
+_MATMUL_ROWS = 2048  # rows of one product of the low bits, small enough for one thread
+_BLOCK_BITS = 14  # the numba kernel's cache block: 2**14 float64 = 128 KiB
 
 
 @functools.cache
@@ -53,7 +54,12 @@ def _zeta(bits: int, superset: bool, inverse: bool) -> NDArray[np.float64]:
 def _numpy_rows(rows: NDArray[np.float64], n: int, superset: bool, inverse: bool) -> None:
     low = min(_LOW_BITS, n)
     blocks = rows.reshape(-1, 1 << low)
-    blocks[...] = blocks @ _zeta(low, superset, inverse)
+    zeta = _zeta(low, superset, inverse)
+    # Small products: a large one makes BLAS start threads, which costs far more than it
+    # saves on a shared machine.
+    for start in range(0, blocks.shape[0], _MATMUL_ROWS):
+        chunk = blocks[start : start + _MATMUL_ROWS]
+        chunk[...] = chunk @ zeta
     for i in range(low, n):
         view = rows.reshape(rows.shape[0], -1, 2, 1 << i)
         target, source = (
@@ -95,31 +101,38 @@ def _compiled_transform() -> Callable[..., Any] | None:
         return None
     import numba  # optional accelerator, imported on first use
 
+    @numba.njit(cache=True, nogil=True, inline="always")
+    def one_pass(v: Any, start: int, stop: int, h: int, superset: bool, inverse: bool) -> None:
+        # Four loops, not one with branches inside: each one vectorises.
+        for base in range(start, stop, 2 * h):
+            if superset and not inverse:
+                for j in range(base, base + h):
+                    v[j] += v[j + h]
+            elif superset:
+                for j in range(base, base + h):
+                    v[j] -= v[j + h]
+            elif not inverse:
+                for j in range(base, base + h):
+                    v[j + h] += v[j]
+            else:
+                for j in range(base, base + h):
+                    v[j + h] -= v[j]
+
     @numba.njit(cache=True, nogil=True)
     def kernel(rows: Any, n: int, superset: bool, inverse: bool, block_bits: int) -> None:
         size = 1 << n
-        sign = -1.0 if inverse else 1.0
         block = 1 << min(block_bits, n)
         for r in range(rows.shape[0]):
             v = rows[r]
+            # The low bits block by block, inside the cache; then the high bits.
             for start in range(0, size, block):
                 h = 1
                 while h < block:
-                    for base in range(start, start + block, 2 * h):
-                        for j in range(base, base + h):
-                            if superset:
-                                v[j] += sign * v[j + h]
-                            else:
-                                v[j + h] += sign * v[j]
+                    one_pass(v, start, start + block, h, superset, inverse)
                     h *= 2
             h = block
             while h < size:
-                for base in range(0, size, 2 * h):
-                    for j in range(base, base + h):
-                        if superset:
-                            v[j] += sign * v[j + h]
-                        else:
-                            v[j + h] += sign * v[j]
+                one_pass(v, 0, size, h, superset, inverse)
                 h *= 2
 
     return kernel
