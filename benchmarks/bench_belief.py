@@ -220,25 +220,35 @@ def _bandwidth(quick: bool) -> None:
     vector = np.random.default_rng(0).random(1 << n)
     scratch = vector.copy()
 
-    def once(function: Callable[[], object]) -> float:
-        times = []
-        for _ in range(reps):
-            start = time.perf_counter()
-            function()
-            times.append(time.perf_counter() - start)
-        return statistics.median(times) * 1e3
+    def seconds(function: Callable[[], object]) -> float:
+        start = time.perf_counter()
+        function()
+        return time.perf_counter() - start
 
-    pass_ms = once(lambda: np.multiply(scratch, 1.0, out=scratch))  # read + write once
-    bound = n * pass_ms
-    print(f"\none dense fast Möbius transform, n = {n} (2**{n} float64, {8 << n >> 20} MiB)\n")
-    print("| transform | median ms | bandwidth bound ms | ratio |")
-    print("|---|---|---|---|")
+    def one_pass() -> float:  # read and write the vector once: the median of 5
+        return statistics.median(
+            seconds(lambda: np.multiply(scratch, 1.0, out=scratch)) for _ in range(5)
+        )
+
+    print(f"\none dense fast Möbius transform, n = {n} (2**{n} float64, {8 << n >> 20} MiB)")
+    print("bound = n x one in-place pass over the vector, measured beside each transform\n")
+    print("| transform | median ms | min ms | bound ms (median) | median ratio | min ratio |")
+    print("|---|---|---|---|---|---|")
     backends = ["numpy"] + (["numba"] if numba_available() else [])
     for backend in backends:
         superset_sum(vector, backend=backend)  # compile / warm up
-        ms = once(lambda backend=backend: superset_sum(vector, backend=backend))
-        print(f"| superset_sum ({backend}) | {ms:.3g} | {bound:.3g} | {ms / bound:.2f} |")
-    print(f"\n(bound = {n} x {pass_ms:.3g} ms, the median of one in-place multiply of the vector)")
+        times, bounds, ratios = [], [], []
+        for _ in range(reps):
+            bound = n * one_pass()
+            took = seconds(lambda backend=backend: superset_sum(vector, backend=backend))
+            times.append(took)
+            bounds.append(bound)
+            ratios.append(took / bound)
+        print(
+            f"| superset_sum ({backend}) | {statistics.median(times) * 1e3:.3g} "
+            f"| {min(times) * 1e3:.3g} | {statistics.median(bounds) * 1e3:.3g} "
+            f"| {statistics.median(ratios):.2f} | {min(times) / min(bounds):.2f} |"
+        )
 
 
 def _near_total_conflict() -> None:

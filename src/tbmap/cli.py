@@ -55,9 +55,16 @@ def _read_mass_file(path: str) -> MassFunction:
         raise type(exc)(msg) from exc
 
 
+def _mass_json(m: MassFunction) -> str:
+    """The JSON of ``m``, one focal set a line."""
+    data = m.to_json_dict()
+    entries = ",\n".join(f"    {json.dumps(entry)}" for entry in data["masses"])
+    return f'{{\n  "frame": {json.dumps(data["frame"])},\n  "masses": [\n{entries}\n  ]\n}}'
+
+
 def _cmd_combine(args: argparse.Namespace) -> int:
     masses = [_read_mass_file(path) for path in args.files]
-    print(_RULES[args.rule](*masses).to_json(indent=2))
+    print(_mass_json(_RULES[args.rule](*masses)))
     return 0
 
 
