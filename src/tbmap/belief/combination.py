@@ -3,19 +3,19 @@
 All rules are n-ary and need their operands on one frame. The conjunctive rule (and the
 disjunctive one, its De Morgan dual) picks its algorithm by size:
 
-* *sparse*: every pair of focal sets is intersected, masses multiplied, equal sets summed.
-  Only products and sums of positive numbers, so every mass keeps its relative precision
-  however small it is (a team of 100 robots near total conflict included).
+* *sparse*: every pair of focal sets is intersected, masses multiplied, equal sets summed
+  (plain Python for a few pairs, numpy otherwise, and the optional numba kernel for
+  teams). Only products and sums of positive numbers, so every mass keeps its relative
+  precision however small it is (a team of 100 robots near total conflict included).
 * *dense*: the product of the operands' commonality functions, computed by the fast
   Möbius transform (one batched transform for a group of operands, one inverse). Its
   inverse transform takes alternating sums, so a mass much smaller than the commonality
   of its set could lose relative precision and exact zeros come out as rounding noise.
   The dense path therefore also counts, exactly, the ways each set arises (the same
-  transform on 0/1 indicators, whole numbers below 2**53), which gives the exact support,
-  and bounds the rounding error of every mass (a rigorous bound, about 1000 times the
-  errors measured). When some focal mass is not certified to a relative 1e-6 and an
-  absolute 1e-10, the sparse path is used instead; in practice the dense path's masses
-  agree with the sparse path's to about 1e-11 relative.
+  transform on 0/1 indicators, whole numbers below 2**52), which gives the exact support,
+  and bounds the rounding error of every mass (a rigorous, loose bound). When some focal
+  mass is not certified to a relative 1e-6 and an absolute 1e-10, the sparse path is
+  used instead.
 
 Normalisation (Dempster's rule, conditioning) divides by the sum of the non-empty
 masses, never by 1 - m(empty), so it stays exact when the conflict approaches 1.
