@@ -119,7 +119,7 @@ def _belief_demo(examples: Path) -> str:
     return "\n".join([f"Example assignments in {examples}: {files}", "", *lines, ""])
 
 
-def _cmd_demo(args: argparse.Namespace) -> int:
+def _cmd_examples(args: argparse.Namespace) -> int:
     examples = Path(args.examples)
     if not examples.is_dir():
         msg = f"the examples folder {examples} does not exist (give one with --examples)"
@@ -146,11 +146,13 @@ def _add_belief_commands(sub: argparse._SubParsersAction[argparse.ArgumentParser
     betp = sub.add_parser("pignistic", help="print the pignistic probability of a mass function")
     betp.add_argument("file", metavar="FILE", help="JSON file, - for stdin")
     betp.set_defaults(handler=_cmd_pignistic)
-    demo = sub.add_parser("demo", help="combine the bundled example assignments, print a table")
-    demo.add_argument(
+    examples = sub.add_parser(
+        "examples", help="combine the bundled example assignments, print a table"
+    )
+    examples.add_argument(
         "--examples", default=str(_EXAMPLES), metavar="DIR", help="folder of example JSON files"
     )
-    demo.set_defaults(handler=_cmd_demo)
+    examples.set_defaults(handler=_cmd_examples)
 
 
 # --- patterns and evidence (tbmap.patterns, tbmap.evidence) ----------------------------

@@ -118,8 +118,8 @@ def test_missing_file_and_pignistic_of_total_conflict(
     assert "empty set" in err
 
 
-def test_demo_prints_the_table_of_the_examples(capsys: pytest.CaptureFixture[str]) -> None:
-    assert main(["demo"]) == 0
+def test_examples_prints_the_table_of_the_examples(capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["examples"]) == 0
     out = capsys.readouterr().out
     assert "paper Fig. 10" in out
     assert "tumour (1.000)" in out
@@ -127,8 +127,8 @@ def test_demo_prints_the_table_of_the_examples(capsys: pytest.CaptureFixture[str
     assert "0.719" in row
 
 
-def test_demo_with_a_missing_folder(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
-    assert main(["demo", "--examples", str(tmp_path / "none")]) == 2
+def test_examples_with_a_missing_folder(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["examples", "--examples", str(tmp_path / "none")]) == 2
     assert "does not exist" in capsys.readouterr().err
 
 

@@ -66,10 +66,12 @@ def step_truth(grid: GridMap, centroids_m: ArrayLike, *, reach_m: float = 1.3) -
 
     Examples
     --------
+    A corridor between two dead-ends: its middle cell is within reach of both.
+
     >>> grid = GridMap.from_text("#####\\n#...#\\n#####", cell_m=1.5)
-    >>> t = step_truth(grid, [[2.25, 2.25], [3.0, 2.25], [3.75, 2.25]])
-    >>> t.truth, t.kind
-    (('O:EW', 'O:EW', 'O:EW'), ('transition', 'transition', 'transition'))
+    >>> t = step_truth(grid, [[2.25, 2.25], [3.75, 2.25]])
+    >>> t.truth, t.kind, t.neighbour
+    (('D:E', 'O:EW'), ('scored', 'transition'), (None, 'D:E'))
     """
     if not reach_m >= 0.0:
         msg = f"reach_m must be >= 0, got {reach_m!r}"
