@@ -140,11 +140,13 @@ def _extract_all(detector: Detector, maps: list[tuple[str, NDArray[np.float64]]]
 
 
 def _rate(work: Callable[[], object], items: int, repeats: int) -> float:
+    # CPU time of this process: the machine is shared, and wall time would count the
+    # other processes' turns too
     times = []
     for _ in range(repeats):
-        start = time.perf_counter()
+        start = time.process_time()
         work()
-        times.append(time.perf_counter() - start)
+        times.append(time.process_time() - start)
     return items / statistics.median(times)
 
 
@@ -177,7 +179,7 @@ def run(quick: bool) -> None:
     available = {name: d for name, d in detectors.items() if d is not None}
     repeats = 3 if quick else 7
     per_size = 30 if quick else 150
-    print("extractions per second (median of runs), one core:\n")
+    print("extractions per second of CPU time (median of runs), one core:\n")
     header = "| readings | points | " + " | ".join(
         f"{name} hough/s | {name} extract/s" for name in available
     )

@@ -153,8 +153,11 @@ def hough_accumulator(
 def _bins(
     points: NDArray[np.float64], basis: NDArray[np.float64], rho_step_m: float, half: int, size: int
 ) -> NDArray[np.intp]:
-    bins = np.rint((points @ basis) * (1.0 / rho_step_m)).astype(np.intp)
-    bins += half + np.arange(basis.shape[1], dtype=np.intp) * size
+    # |rho| < half * rho_step_m, so the shifted value is positive and truncation rounds it
+    scaled = (points * (1.0 / rho_step_m)) @ basis
+    scaled += half + 0.5
+    bins = scaled.astype(np.intp)
+    bins += np.arange(basis.shape[1], dtype=np.intp) * size
     return bins
 
 

@@ -27,7 +27,7 @@ class PerceptionParams:
     max_points : int
         Local maps with more points are thinned by an even stride first: a 360-degree
         turn of the SAETTA array gives about 650 points, and beyond that density more
-        points add time, not accuracy (1200).
+        points add time, not accuracy (800).
     hough_max_points : int
         At most this many points vote in the accumulator (an even stride over the local
         map); inliers are then taken from all points. Bounds the cost on dense maps (800).
@@ -75,7 +75,7 @@ class PerceptionParams:
 
     rho_step_m: float = 0.05
     theta_step_rad: float = math.radians(1.5)
-    max_points: int = 1200
+    max_points: int = 800
     hough_max_points: int = 800
     min_votes: int = 8
     nms_rho_m: float = 0.15
