@@ -122,10 +122,10 @@ def _scores(results: list[tuple[str, Extraction]]) -> dict[str, tuple[float, flo
 
 
 # Thresholds. Measured on these 540 maps (``python tests/perception/test_perception_patterns.py``
-# prints them; README, "Perception"): wall precision 0.76-0.83 (a concave corner whose legs
+# prints them; README, "Perception"): wall precision 0.77-0.83 (a concave corner whose legs
 # are not found perpendicular leaves them as walls), wall recall 1.00, convex corners
-# precision 1.00 and recall >= 0.99, concave corners precision 1.00 and recall 0.89-0.94;
-# 91.1 % of the maps give exactly their pattern's labels. Each threshold is the lowest
+# precision and recall 1.00, concave corners precision 1.00 and recall 0.89-0.94;
+# 92.0 % of the maps give exactly their pattern's labels. Each threshold is the lowest
 # measured value less about two binomial standard errors (72 to 144 maps hold each label),
 # so a real regression fails while the fixed seeds keep the test deterministic.
 MIN_PRECISION = {"W": 0.67, "V": 0.97, "C": 0.97}
@@ -163,6 +163,9 @@ def test_quality_drops_with_clutter() -> None:
 
 
 if __name__ == "__main__":  # print the measured figures quoted in the README
-    scores = _scores(_noisy_extractions())
-    for label, (precision, recall) in scores.items():
+    results = _noisy_extractions()
+    for label, (precision, recall) in _scores(results).items():
         print(f"{label}  precision {precision:.3f}  recall {recall:.3f}")
+    exact = sum(found.labels == EXPECTED[name] for name, found in results) / len(results)
+    quality = sum(found.quality for _, found in results) / len(results)
+    print(f"exact label sets {exact:.3f}  mean quality {quality:.3f}  ({len(results)} maps)")
