@@ -293,6 +293,97 @@ def _add_sim_commands(sub: argparse._SubParsersAction[argparse.ArgumentParser]) 
 # --- perception (tbmap.perception) ------------------------------------------------------
 
 
+def _cmd_perceive(args: argparse.Namespace) -> int:
+    import json
+    import math
+
+    from tbmap.errors import PerceptionError
+    from tbmap.perception import LocalMapParams
+    from tbmap.perception.plotting import draw_local_map
+    from tbmap.sim import load_run
+
+    run = load_run(args.file)
+    if not 0 <= args.robot < run.robots:
+        msg = f"--robot must be in [0, {run.robots - 1}] for this run, got {args.robot}"
+        raise PerceptionError(msg)
+    first, last = float(run.sample_time_s.min()), float(run.sample_time_s.max())
+    at_s = last if args.at is None else float(args.at)
+    if not first <= at_s <= last + 1e-9:
+        msg = f"--at must be in [{first:g}, {last:g}] s for this run, got {at_s:g}"
+        raise PerceptionError(msg)
+    window = LocalMapParams()
+    scans = run.scans_of(args.robot, start_s=at_s - window.max_window_s - 1.0, stop_s=at_s + 1e-9)
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    stem = f"{Path(args.file).stem}-robot{args.robot}-t{at_s:.2f}"
+    local, extraction, _ = draw_local_map(
+        scans,
+        at_s=at_s,
+        robot=args.robot,
+        path=out / f"{stem}.png",
+        axis_offset_rad=math.radians(args.axis_offset_deg),
+        window=window,
+    )
+    cycle = run.cycle_at(local.time_s)
+    truth = str(run.truth[cycle]) or None
+    report = {
+        "file": str(args.file),
+        "robot": local.robot,
+        "time_s": local.time_s,
+        "window_start_s": local.start_s,
+        "points": int(local.points_m.shape[0]),
+        "truth": truth,
+        "labels": sorted(extraction.labels),
+        "quality": extraction.quality,
+        "elements": [
+            {"label": e.label, "position_m": e.position_m, "length_m": e.length_m}
+            for e in extraction.elements
+        ],
+        "segments": [
+            {"start_m": s.start_m, "end_m": s.end_m, "points": s.n_points, "rms_m": s.rms_m}
+            for s in extraction.segments
+        ],
+        "corners": [
+            {"label": c.label, "convex": c.convex, "vertex_m": c.vertex_m, "legs": c.legs}
+            for c in extraction.corners
+        ],
+    }
+    json_path = out / f"{stem}.json"
+    json_path.write_text(json.dumps(report, indent=2) + "\n", encoding="utf-8")
+    labels = ", ".join(sorted(extraction.labels)) or "no labels"
+    print(
+        f"robot {local.robot} at t = {local.time_s:.2f} s (window from {local.start_s:.2f} s, "
+        f"{local.points_m.shape[0]} points; truth {truth or '-'}): {labels}, "
+        f"quality {extraction.quality:.2f}"
+    )
+    print(f"wrote {out / f'{stem}.png'}")
+    print(f"wrote {json_path}")
+    return 0
+
+
+def _add_perception_commands(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    perceive = sub.add_parser(
+        "perceive",
+        help="draw one robot's local map at a time of a saved run, with what perception found",
+    )
+    perceive.add_argument("file", metavar="FILE", help="simulation run (.npz) from simulate")
+    perceive.add_argument(
+        "--robot", type=int, default=0, metavar="K", help="robot index, from 0 (default 0)"
+    )
+    perceive.add_argument(
+        "--at", type=float, metavar="T", help="time in seconds (default: the run's end)"
+    )
+    perceive.add_argument("--out", metavar="DIR", required=True, help="output directory")
+    perceive.add_argument(
+        "--axis-offset-deg",
+        type=float,
+        default=0.0,
+        metavar="DEG",
+        help="building axes counter-clockwise from the compass's (default 0)",
+    )
+    perceive.set_defaults(handler=_cmd_perceive)
+
+
 # --- fusion (tbmap.fusion) --------------------------------------------------------------
 
 
@@ -323,6 +414,7 @@ def build_parser() -> argparse.ArgumentParser:
     # simulation
     _add_sim_commands(sub)
     # perception
+    _add_perception_commands(sub)
     # fusion
     # experiments
     # network and logs

@@ -222,3 +222,15 @@ def test_axis_offset_is_estimated_and_undone(degrees: float) -> None:
 
 def test_axis_offset_of_nothing_is_zero() -> None:
     assert estimate_axis_offset(np.zeros((0, 2))) == 0.0
+
+
+def test_a_leg_seen_through_an_occlusion_gap_stays_one_leg() -> None:
+    # a teammate 0.4 m west hides a sector of the west wall of an L-turn's convex corner
+    points = synthetic_local_map("L:ES", sensor=SensorModel.noise_free(), rng=0)
+    bearing = np.degrees(np.arctan2(points[:, 1], points[:, 0]))
+    hidden = np.abs(np.abs(bearing) - 180.0) < 20.0
+    found = extract(points[~hidden])
+    assert len(found.segments) == 5  # the west wall in two pieces
+    assert found.labels == {"V_NW", "C_SE"}
+    opened = extract(points[~hidden], params=PerceptionParams(leg_gap_m=0.1))
+    assert opened.labels == {"V_NW", "C_SE", "W_W"}

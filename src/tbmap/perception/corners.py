@@ -225,23 +225,48 @@ def find_corners(
     return tuple(corners)
 
 
+def _extends(leg: Segment, piece: Segment, params: PerceptionParams) -> bool:
+    angle = abs(math.remainder(leg.direction_rad - piece.direction_rad, math.pi))
+    if angle > params.corner_angle_tol_rad or leg.length_m <= 0.0:
+        return False
+    dx = (leg.end_m[0] - leg.start_m[0]) / leg.length_m
+    dy = (leg.end_m[1] - leg.start_m[1]) / leg.length_m
+    best = math.inf
+    for px, py in (piece.start_m, piece.end_m):
+        rx, ry = px - leg.start_m[0], py - leg.start_m[1]
+        along = rx * dx + ry * dy
+        across = abs(ry * dx - rx * dy)
+        if across > params.duplicate_dist_m:
+            continue
+        gap = max(0.0, -along, along - leg.length_m)
+        best = min(best, gap)
+    return best <= params.leg_gap_m
+
+
 def find_walls(
     segments: Sequence[Segment],
     corners: Sequence[Corner],
     *,
     robot_xy: Vector = (0.0, 0.0),
+    params: PerceptionParams | None = None,
 ) -> tuple[Wall, ...]:
     """Return the segments that are no corner's leg as walls, labelled by side.
+
+    A segment that continues a corner's leg (nearly parallel, an end-point within
+    ``duplicate_dist_m`` of the leg's line and at most ``leg_gap_m`` beyond its end) is the
+    same wall seen through a gap, such as the sector a teammate occludes, and is no wall
+    of its own.
 
     Examples
     --------
     >>> [w.label for w in find_walls([Segment((0.75, -1.0), (0.75, 1.0), 40)], [])]
     ['W_E']
     """
+    params = params or PerceptionParams()
     legs = {leg for corner in corners for leg in corner.legs}
     walls: list[Wall] = []
     for index, segment in enumerate(segments):
-        if index in legs:
+        if index in legs or any(_extends(segments[leg], segment, params) for leg in legs):
             continue
         d = _unit(segment.end_m[0] - segment.start_m[0], segment.end_m[1] - segment.start_m[1])
         normal = (-d[1], d[0])

@@ -181,7 +181,7 @@ def extract(
         else:
             off_axis.append(segment)
     corners = find_corners(kept, robot_xy=robot, params=params)
-    walls = find_walls(kept, corners, robot_xy=robot)
+    walls = find_walls(kept, corners, robot_xy=robot, params=params)
     elements = _elements(corners, walls, robot)
     supported = int(np.isin(owner, kept_index).sum()) if kept_index else 0
     quality = supported / n_points

@@ -56,6 +56,10 @@ class PerceptionParams:
         A segment nearly parallel to a longer one with its midpoint this close to it is
         the longer one's stray inliers, and is absorbed (0.2 m; well below the 0.6 m
         ``min_width`` of two real opposite walls).
+    leg_gap_m : float
+        A segment that continues a corner's leg across a gap of at most this (a sector
+        a teammate occludes, a dropout) is part of that leg, not a wall (1.1 m: a teammate
+        0.4 m away hides about 0.75 m of a wall 0.95 m away; an opening is a 1.5 m cell).
     max_axis_deviation_rad : float
         *SPEC*: segments more than this off the (building) axes are dropped (20 degrees).
     corner_angle_tol_rad : float
@@ -87,6 +91,7 @@ class PerceptionParams:
     min_length_m: float = 0.25
     min_points: int = 8
     duplicate_dist_m: float = 0.2
+    leg_gap_m: float = 1.1
     max_axis_deviation_rad: float = math.radians(20.0)
     corner_angle_tol_rad: float = math.radians(20.0)
     corner_dist_m: float = 0.25
