@@ -35,7 +35,7 @@ from tbmap.experiments.metrics import Accuracy, StepTruth, score, step_truth
 from tbmap.fusion import complete_graph, disk_graph, fuse, fuse_two_step
 from tbmap.perception import Extraction, LocalMapParams, PerceptionParams, build_local_map, extract
 from tbmap.scan import Scan
-from tbmap.sim import Scenario, SimulationRun, run_simulation
+from tbmap.sim import MODES, Scenario, SimulationRun, run_simulation
 from tbmap.topomap import (
     Place,
     PlaceComparison,
@@ -53,6 +53,7 @@ logger = logging.getLogger(__name__)
 Decision = Literal["both", "joint", "two-step"]
 MapFrom = Literal["joint", "two-step"]
 Progress = Callable[[int, int], None]
+_SCAN = MODES.index("scan")
 
 
 @dataclass(frozen=True, slots=True)
@@ -233,7 +234,7 @@ def _finite(value: float) -> float | None:
 def _extraction_cycles(simulation: SimulationRun, period_s: float) -> list[int]:
     """Cycles at which the team extracts: every ``period_s`` and at the end of every turn."""
     times = simulation.time_s
-    scanning = simulation.mode == 2  # MODES.index("scan")
+    scanning = simulation.mode == _SCAN
     chosen: set[int] = set()
     next_t = times[0] + period_s
     for c, t in enumerate(times.tolist()):
@@ -402,7 +403,7 @@ def run_scenario(
                 heading_rad=float(simulation.travel_heading_rad[cycle]),
                 truth=truth.truth[index],
                 kind=truth.kind[index],
-                turning=bool(simulation.mode[cycle] == 2),
+                turning=bool(simulation.mode[cycle] == _SCAN),
                 labels=tuple(e.labels for e in extractions),
                 quality=tuple(e.quality for e in extractions),
                 assignments=tuple(oriented),
