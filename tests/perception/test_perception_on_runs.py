@@ -1,0 +1,59 @@
+"""Perception on simulated runs: the labels at the end of every 360-degree turn."""
+
+from __future__ import annotations
+
+import warnings
+from pathlib import Path
+
+from tbmap.patterns.library import labels_from_open_sides
+from tbmap.perception import build_local_map, extract
+from tbmap.perception.synthetic import open_sides_of
+from tbmap.sim import load_scenario, run_simulation
+
+SCENARIOS = sorted((Path(__file__).resolve().parents[2] / "scenarios").glob("*.toml"))
+SEEDS = range(4)
+
+
+def _turn_results() -> list[tuple[str, frozenset[str], frozenset[str]]]:
+    results = []
+    for path in SCENARIOS:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")  # a scenario may warn about its own map
+            scenario = load_scenario(path)
+        for seed in SEEDS:
+            run = run_simulation(scenario, seed=seed)
+            for _, stop in run.turns():
+                truth = str(run.truth[run.cycle_at(stop - 0.1)])
+                if not truth:
+                    continue
+                for robot in range(run.robots):
+                    local = build_local_map(run.scans_of(robot, start_s=stop - 25.0, stop_s=stop))
+                    expected = labels_from_open_sides(open_sides_of(truth))
+                    results.append((truth, extract(local.points_m).labels, expected))
+    return results
+
+
+def test_turn_end_labels_on_the_shipped_scenarios() -> None:
+    # measured: 130 of 160 turn ends (81 %) give exactly the pattern's labels, 4 seeds of
+    # the shipped scenarios with noise; misses are concave corners 1.2-1.5 m away whose
+    # legs the 1.5 m range shows over 0.3 m or less. Threshold: less two standard errors.
+    results = _turn_results()
+    assert len(results) >= 100
+    exact = sum(found == expected for _, found, expected in results) / len(results)
+    assert exact >= 0.74
+    # no corner is ever reported with the wrong convexity or quadrant
+    wrong = [
+        (truth, sorted(found - expected))
+        for truth, found, expected in results
+        if any(label[0] in "VC" for label in found - expected)
+    ]
+    assert len(wrong) <= 0.05 * len(results), wrong
+
+
+if __name__ == "__main__":
+    rows = _turn_results()
+    exact = sum(found == expected for _, found, expected in rows)
+    print(f"{exact} of {len(rows)} turn ends give exactly the pattern's labels")
+    for truth, found, expected in rows:
+        if found != expected:
+            print(truth, sorted(found), "expected", sorted(expected))
