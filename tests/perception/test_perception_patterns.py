@@ -122,7 +122,7 @@ def _scores(results: list[tuple[str, Extraction]]) -> dict[str, tuple[float, flo
 
 
 # Thresholds. Measured on these 540 maps (``python tests/perception/test_perception_patterns.py``
-# prints them; README, "Perception"): wall precision 0.77-0.83 (a concave corner whose legs
+# prints them; README, "Perception"): wall precision 0.77-0.84 (a concave corner whose legs
 # are not found perpendicular leaves them as walls), wall recall 1.00, convex corners
 # precision and recall 1.00, concave corners precision 1.00 and recall 0.89-0.94;
 # 92.0 % of the maps give exactly their pattern's labels. Each threshold is the lowest
