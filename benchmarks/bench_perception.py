@@ -4,7 +4,8 @@ Local maps are seeded synthetic 360-degree turns inside the 15 oriented patterns
 default sensor model (:mod:`tbmap.perception.synthetic`), robot up to 0.1 m off the cell
 centre, at three densities (about 200, 650 and 2,000 points). Each Hough detector feeds
 the same downstream steps (:func:`tbmap.perception.extract` with ``lines=``), so the
-accuracy columns compare the detectors only:
+accuracy columns compare the detectors only; maps beyond ``max_points`` (800) are thinned
+first for all of them, as :func:`~tbmap.perception.extract` does:
 
 - ``numpy``: :func:`tbmap.perception.hough_lines` (vote withdrawal + NMS), the default;
 - ``skimage``: ``skimage.transform.hough_line`` on the points rasterised at the same rho
@@ -129,14 +130,21 @@ def _maps(count: int, n_readings: int, seed: int) -> list[tuple[str, NDArray[np.
     return maps
 
 
+def _thin(points: NDArray[np.float64]) -> NDArray[np.float64]:
+    # extract() thins dense maps to max_points before its Hough: every detector gets that
+    stride = math.ceil(points.shape[0] / PARAMS.max_points)
+    return points if stride == 1 else np.ascontiguousarray(points[::stride])
+
+
 def _hough_all(detector: Detector, maps: list[tuple[str, NDArray[np.float64]]]) -> None:
     for _, points in maps:
-        detector(points, PARAMS)
+        detector(_thin(points), PARAMS)
 
 
 def _extract_all(detector: Detector, maps: list[tuple[str, NDArray[np.float64]]]) -> None:
     for _, points in maps:
-        extract(points, lines=detector(points, PARAMS))
+        thin = _thin(points)
+        extract(thin, lines=detector(thin, PARAMS))
 
 
 def _rate(work: Callable[[], object], items: int, repeats: int) -> float:
@@ -156,7 +164,8 @@ def _accuracy(
     exact = 0
     hits = wrong = missed = 0
     for name, points in maps:
-        labels = extract(points, lines=detector(points, PARAMS)).labels
+        thin = _thin(points)
+        labels = extract(thin, lines=detector(thin, PARAMS)).labels
         truth = pattern_labels(name)
         exact += labels == truth
         hits += len(labels & truth)
