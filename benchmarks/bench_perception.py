@@ -189,15 +189,16 @@ def run(quick: bool) -> None:
     repeats = 3 if quick else 7
     per_size = 30 if quick else 150
     print("extractions per second of CPU time (median of runs), one core:\n")
-    header = "| readings | points | " + " | ".join(
+    header = "| readings | points | numpy exact | " + " | ".join(
         f"{name} hough/s | {name} extract/s" for name in available
     )
     print(header + " |")
-    print("|" + "---|" * (2 + 2 * len(available)))
+    print("|" + "---|" * (3 + 2 * len(available)))
     for n_readings in (300, 1000, 3000):
         maps = _maps(per_size, n_readings, seed=n_readings)
         points_mean = statistics.mean(p.shape[0] for _, p in maps)
-        cells = [f"{n_readings}", f"{points_mean:.0f}"]
+        exact, _ = _accuracy(maps, _numpy)
+        cells = [f"{n_readings}", f"{points_mean:.0f}", f"{exact:.3f}"]
         for detector in available.values():
             hough = _rate(functools.partial(_hough_all, detector, maps), len(maps), repeats)
             full = _rate(functools.partial(_extract_all, detector, maps), len(maps), repeats)

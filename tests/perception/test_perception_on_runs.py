@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import warnings
+from collections import Counter
 from pathlib import Path
 
 from tbmap.patterns.library import labels_from_open_sides
@@ -14,14 +15,14 @@ SCENARIOS = sorted((Path(__file__).resolve().parents[2] / "scenarios").glob("*.t
 SEEDS = range(4)
 
 
-def _turn_results() -> list[tuple[str, frozenset[str], frozenset[str]]]:
+def _turn_results(*, noise: bool = True) -> list[tuple[str, frozenset[str], frozenset[str]]]:
     results = []
     for path in SCENARIOS:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")  # a scenario may warn about its own map
             scenario = load_scenario(path)
         for seed in SEEDS:
-            run = run_simulation(scenario, seed=seed)
+            run = run_simulation(scenario, seed=seed, noise=noise)
             for _, stop in run.turns():
                 truth = str(run.truth[run.cycle_at(stop - 0.1)])
                 if not truth:
@@ -50,10 +51,18 @@ def test_turn_end_labels_on_the_shipped_scenarios() -> None:
     assert len(wrong) <= 0.05 * len(results), wrong
 
 
-if __name__ == "__main__":
-    rows = _turn_results()
-    exact = sum(found == expected for _, found, expected in rows)
-    print(f"{exact} of {len(rows)} turn ends give exactly the pattern's labels")
-    for truth, found, expected in rows:
-        if found != expected:
-            print(truth, sorted(found), "expected", sorted(expected))
+if __name__ == "__main__":  # the figures quoted in the README
+    for noise in (True, False):
+        rows = _turn_results(noise=noise)
+        exact = sum(found == expected for _, found, expected in rows)
+        extra = sum(
+            1 for _, found, expected in rows for label in found - expected if label[0] != "W"
+        )
+        missed = Counter(label[0] for _, found, expected in rows for label in expected - found)
+        print(
+            f"noise {'on' if noise else 'off'}: {exact} of {len(rows)} turn ends give exactly"
+            f" the pattern's labels; missed by kind {dict(missed)}, corners wrongly added {extra}"
+        )
+        for truth, found, expected in rows:
+            if found != expected:
+                print("  ", truth, sorted(found), "expected", sorted(expected))
