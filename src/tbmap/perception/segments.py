@@ -154,15 +154,15 @@ def extract_segments(
     not yet claimed within ``inlier_dist_m`` of it and no nearer to another line not yet
     taken (so a leg does not take the first points of the wall it meets); they are refit
     by total least squares and gathered again around the fitted line (three rounds), then
-    split where consecutive points along
-    it are more than ``gap_m`` apart; points at either end of a piece further than
-    ``end_gap_m`` from their neighbour are trimmed. Each piece is refit and kept if it has at least
-    ``min_points`` points and is at least ``min_length_m`` long; its points are then
-    claimed, so no point supports two segments. Then every claimed point goes to its
-    nearest segment and each segment is refit (the first line to claim a corner's points
-    takes some of the other leg's; this gives them back). Last, a segment nearly parallel
-    (within ``corner_angle_tol_rad``) to a longer one, whose midpoint is within
-    ``duplicate_dist_m`` of it and beside it, is absorbed by it.
+    split where consecutive points along it are more than ``gap_m`` apart, and points at
+    either end of a piece further than ``end_gap_m`` from their neighbour are trimmed.
+    Each piece is refit and kept if it has at least ``min_points`` points and is at least
+    ``min_length_m`` long; its points are then claimed, so no point supports two
+    segments. Then every claimed point goes to its nearest segment and each segment is
+    refit (the first line to claim a corner's points takes some of the other leg's; this
+    gives them back). Last, a segment nearly parallel (within ``corner_angle_tol_rad``) to
+    a longer one, whose midpoint is within ``duplicate_dist_m`` of it and beside it, is
+    absorbed by it.
 
     Parameters
     ----------
