@@ -3,6 +3,7 @@ measured per-label precision and recall under the default sensor model."""
 
 from __future__ import annotations
 
+import dataclasses
 from collections import Counter
 
 import numpy as np
@@ -51,6 +52,14 @@ def test_noise_free_local_map_gives_exactly_the_pattern_labels(name: str) -> Non
     assert found.quality >= 0.98  # a ray grazing a corner may leave a stray end-point
     assert len(found.elements) == len(EXPECTED[name])
     assert {element.label for element in found.elements} == found.labels
+
+
+@pytest.mark.parametrize("name", PATTERN_NAMES)
+def test_noise_free_unlimited_view_gives_the_pattern_labels_too(name: str) -> None:
+    # "fully visible" read the other way: every wall of the cell and its neighbours in view
+    sensor = dataclasses.replace(SensorModel.noise_free(), max_range_m=4.0)
+    found = extract(synthetic_local_map(name, sensor=sensor, rng=5))
+    assert found.labels == EXPECTED[name]
 
 
 @pytest.mark.parametrize("name", ["O:NS", "D:S", "L:ES", "T:ESW", "X:NESW"])
