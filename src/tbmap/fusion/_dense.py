@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import networkx as nx
 import numpy as np
@@ -38,11 +38,21 @@ def log_commonalities(
 def masses_from_log_commonality(
     log_q: NDArray[np.float64], zero: NDArray[np.bool_] | None = None
 ) -> NDArray[np.float64]:
-    """Return the (R, 2**n) masses whose commonalities are exp(log_q), 0 where ``zero``."""
-    q = np.exp(np.minimum(log_q, 0.0))
+    """Return the (R, 2**n) masses whose commonalities are exp(log_q), 0 where ``zero``.
+
+    The inverse Möbius transform runs in place on the fresh commonality array (the
+    consensus rounds call this on every robot's vector, every round).
+    """
+    q = np.minimum(log_q, 0.0)
+    np.exp(q, out=q)
     if zero is not None:
         q[zero] = 0.0
-    return superset_sum(q, inverse=True)
+    n = q.shape[-1].bit_length() - 1
+    rows = q.reshape(-1, q.shape[-1])
+    for i in range(n):
+        view = rows.reshape(rows.shape[0], -1, 2, 1 << i)
+        view[:, :, 0, :] -= view[:, :, 1, :]
+    return q
 
 
 def to_mass_function(frame: Frame, row: NDArray[np.float64]) -> MassFunction:
@@ -58,6 +68,11 @@ def to_mass_function(frame: Frame, row: NDArray[np.float64]) -> MassFunction:
     return MassFunction._from_arrays(frame, nonzero.astype(np.uint64), clipped[nonzero] / total)
 
 
+# Up to this many robots the weight matrix is also kept dense: one BLAS product a round
+# beats any gather-and-reduce of numpy (2,000 robots: a 32 MB matrix).
+_DENSE_ROBOTS = 2000
+
+
 @dataclass(frozen=True, slots=True)
 class SparseRows:
     """A square CSR matrix over robots: row i lists robot i's closed neighbourhood."""
@@ -65,25 +80,34 @@ class SparseRows:
     indptr: NDArray[np.int64]
     indices: NDArray[np.int64]
     data: NDArray[np.float64]
+    matrix: NDArray[np.float64] | None = field(init=False, default=None)
 
-    def matmul(self, dense: NDArray[np.float64], *, chunk: int = 4096) -> NDArray[np.float64]:
-        """Return self @ dense for a (N, C) array, in column chunks to bound memory."""
+    def __post_init__(self) -> None:
+        count = self.indptr.size - 1
+        if count <= _DENSE_ROBOTS:
+            matrix = np.zeros((count, count))
+            rows = np.repeat(np.arange(count), np.diff(self.indptr))
+            matrix[rows, self.indices] = self.data
+            object.__setattr__(self, "matrix", matrix)
+
+    def matmul(self, dense: NDArray[np.float64]) -> NDArray[np.float64]:
+        """Return self @ dense for a (N, C) array."""
+        if self.matrix is not None:
+            product: NDArray[np.float64] = self.matrix @ dense
+            return product
         out = np.empty((self.indptr.size - 1, dense.shape[1]))
-        starts = self.indptr[:-1]
-        for lo in range(0, dense.shape[1], chunk):
-            block = dense[self.indices, lo : lo + chunk] * self.data[:, None]
-            out[:, lo : lo + chunk] = np.add.reduceat(block, starts, axis=0)
+        for i in range(out.shape[0]):
+            lo, hi = self.indptr[i], self.indptr[i + 1]
+            out[i] = self.data[lo:hi] @ dense[self.indices[lo:hi]]
         return out
 
-    def any(self, flags: NDArray[np.bool_], *, chunk: int = 4096) -> NDArray[np.bool_]:
-        """Return, per row, the OR of ``flags`` over its neighbourhood, (N, C) bool."""
-        out = np.empty((self.indptr.size - 1, flags.shape[1]), dtype=bool)
-        starts = self.indptr[:-1]
-        for lo in range(0, flags.shape[1], chunk):
-            out[:, lo : lo + chunk] = np.logical_or.reduceat(
-                flags[self.indices, lo : lo + chunk], starts, axis=0
-            )
-        return out
+    def any(self, flags: NDArray[np.bool_]) -> NDArray[np.bool_]:
+        """Return, per row, the OR of ``flags`` over its entries, (N, C) bool.
+
+        For a 0/1 matrix (as :func:`closed_adjacency`): counting is exact in floating point.
+        """
+        result: NDArray[np.bool_] = self.matmul(flags.astype(np.float64)) > 0.5
+        return result
 
     def min(self, values: NDArray[np.int64]) -> NDArray[np.int64]:
         """Return, per row, the minimum of ``values`` over its neighbourhood."""

@@ -43,7 +43,13 @@ from tbmap.fusion._dense import (
     neighbourhoods,
     to_mass_function,
 )
-from tbmap.fusion.messages import ConsensusMessage, encode, frame_id, read_consensus_message
+from tbmap.fusion.messages import (
+    ConsensusMessage,
+    encode,
+    frame_id,
+    read_consensus_message,
+    read_consensus_round,
+)
 from tbmap.fusion.result import ErrorTracker, FusionResult
 
 __all__: list[str] = []
@@ -118,7 +124,8 @@ def run_consensus(
             )
         else:
             team = component_size
-        return masses_from_log_commonality(team[:, None] * state[:, :size], zero)
+        scaled = state[:, :size] * team[:, None]
+        return masses_from_log_commonality(scaled, zero)
 
     bytes_sent = np.zeros(count, dtype=np.int64)
     messages_sent = np.zeros(count, dtype=np.int64)
@@ -126,43 +133,46 @@ def run_consensus(
     bytes_by_round = [0]
     masses = recover()
     worst = tracker.record(masses)
+    spreading = True
     done = 0
     for r in range(1, rounds + 1):
         if worst <= tol:
             break
         packed = np.packbits(zero, axis=1)
-        sent_state = np.empty_like(state)
-        sent_zero = np.zeros_like(zero)
-        sent_leader = leader.copy()
-        sent_flows = np.zeros_like(flows)
-        round_bytes = 0
-        for i in range(count):
-            if not adjacency[i]:
-                sent_state[i] = state[i]
-                continue
-            lo, hi = edges.ptr[i], edges.ptr[i + 1]
-            message = ConsensusMessage(
-                i,
-                r,
-                key,
-                degree[i],
-                int(leader[i]),
-                state[i].tobytes(),
-                packed[i].tobytes(),
-                adjacency[i] if lossy else [],
-                flows[lo:hi].tobytes() if lossy else b"",
+        senders = [i for i in range(count) if adjacency[i]]
+        datas = [
+            encode(
+                ConsensusMessage(
+                    i,
+                    r,
+                    key,
+                    degree[i],
+                    int(leader[i]),
+                    state[i].tobytes(),
+                    packed[i].tobytes(),
+                    adjacency[i] if lossy else [],
+                    flows[edges.ptr[i] : edges.ptr[i + 1]].tobytes() if lossy else b"",
+                )
             )
-            data = encode(message)
-            bytes_sent[i] += len(data)
-            messages_sent[i] += 1
-            round_bytes += len(data)
-            # Every receiver gets the same bytes: decode and check them once.
-            got, got_state, got_zero, got_flows = read_consensus_message(
-                data, frame=frame, count=count, columns=columns
-            )
-            sent_state[i], sent_zero[i], sent_leader[i] = got_state, got_zero, got.leader
-            if lossy:
-                sent_flows[lo:hi] = got_flows
+            for i in senders
+        ]
+        sizes = np.array([len(d) for d in datas], dtype=np.int64)
+        bytes_sent[senders] += sizes
+        messages_sent[senders] += 1
+        round_bytes = int(sizes.sum())
+        # Every receiver gets the same bytes: decode and check them once.
+        got, got_state, got_zero, got_flows = read_consensus_round(
+            datas, frame=frame, count=count, columns=columns
+        )
+        if len(senders) == count:
+            sent_state, sent_zero = got_state, got_zero
+            sent_leader = np.array([m.leader for m in got], dtype=np.int64)
+        else:  # robots without neighbours send nothing and keep their own state
+            sent_state, sent_zero, sent_leader = state.copy(), zero.copy(), leader.copy()
+            sent_state[senders] = got_state
+            sent_zero[senders] = got_zero
+            sent_leader[senders] = [m.leader for m in got]
+        sent_flows = got_flows if lossy else flows
         bytes_by_round.append(round_bytes)
         for t, j, data in injected:
             if t == r:
@@ -175,8 +185,12 @@ def run_consensus(
         was_leader = leader == ids
         if not lossy:
             state = weights.matmul(sent_state)
-            zero = closed.any(sent_zero)
-            leader = closed.min(sent_leader)
+            if spreading:  # OR and min over neighbours: a round that changes nothing is final
+                new_zero, leader = closed.any(sent_zero), closed.min(sent_leader)
+                spreading = not np.array_equal(new_zero, zero) or not np.array_equal(
+                    leader, sent_leader
+                )
+                zero = new_zero
             if reach.sum() < reach_full:
                 reach = closed.any(reach)
             if estimate:

@@ -18,9 +18,10 @@ Decoding never trusts the bytes: anything malformed or foreign raises
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import math
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from typing import Annotated, TypeVar
 
 import msgspec
@@ -39,6 +40,7 @@ __all__ = [
     "make_assignment_message",
     "read_assignment_message",
     "read_consensus_message",
+    "read_consensus_round",
 ]
 
 _T = TypeVar("_T")
@@ -47,6 +49,7 @@ _Id = Annotated[int, msgspec.Meta(ge=0, le=2**32 - 1)]
 _Mask = Annotated[int, msgspec.Meta(ge=0)]
 
 
+@functools.lru_cache(maxsize=64)
 def frame_id(frame: Frame) -> int:
     """Return a stable 32-bit id of ``frame``: a BLAKE2b hash of its element names in order.
 
@@ -250,6 +253,47 @@ def read_consensus_message(
         wrong length, or values that are not finite.
     """
     message = _decode(_consensus_decoder, data)
+    _check_consensus(message, frame, count, columns)
+    state = np.frombuffer(message.state, dtype="<f8").astype(np.float64)
+    flows = np.frombuffer(message.flows, dtype="<f8").reshape(len(message.neighbours), columns)
+    if not (np.isfinite(state).all() and np.isfinite(flows).all()):
+        msg = "consensus values must be finite"
+        raise MessageError(msg)
+    size = 1 << len(frame)
+    zero = np.unpackbits(np.frombuffer(message.zero, dtype=np.uint8))[:size].astype(bool)
+    return message, state, zero, flows.astype(np.float64)
+
+
+def read_consensus_round(
+    messages: Sequence[bytes], *, frame: Frame, count: int, columns: int
+) -> tuple[list[ConsensusMessage], NDArray[np.float64], NDArray[np.bool_], NDArray[np.float64]]:
+    """Decode and check one round's consensus messages at once (as :func:`read_consensus_message`).
+
+    Returns the messages, their states stacked (R, columns), zero flags (R, 2**n) and
+    all flows stacked in message order (sum of neighbours, columns).
+
+    Raises
+    ------
+    MessageError
+        As soon as one message fails its checks.
+    """
+    decoded = [_decode(_consensus_decoder, data) for data in messages]
+    for message in decoded:
+        _check_consensus(message, frame, count, columns)
+    size = 1 << len(frame)
+    # Read-only views of the joined bytes: no copy of what may be many megabytes.
+    states = np.frombuffer(b"".join(m.state for m in decoded), dtype="<f8")
+    states = states.reshape(len(decoded), columns)
+    flows = np.frombuffer(b"".join(m.flows for m in decoded), dtype="<f8").reshape(-1, columns)
+    if not (np.isfinite(states).all() and np.isfinite(flows).all()):
+        msg = "consensus values must be finite"
+        raise MessageError(msg)
+    packed = np.frombuffer(b"".join(m.zero for m in decoded), dtype=np.uint8)
+    zero = np.unpackbits(packed.reshape(len(decoded), -1), axis=1)[:, :size].astype(bool)
+    return decoded, states, zero, flows
+
+
+def _check_consensus(message: ConsensusMessage, frame: Frame, count: int, columns: int) -> None:
     _check_header(message.sender, message.frame, frame, count)
     size = 1 << len(frame)
     if len(message.state) != 8 * columns:
@@ -261,18 +305,10 @@ def read_consensus_message(
     if message.leader >= count or message.degree >= count:
         msg = f"leader {message.leader} or degree {message.degree} outside the team"
         raise MessageError(msg)
-    if any(j >= count for j in message.neighbours) or len(set(message.neighbours)) != len(
-        message.neighbours
-    ):
+    neighbours = message.neighbours
+    if neighbours and (max(neighbours) >= count or len(set(neighbours)) != len(neighbours)):
         msg = "flows for unknown or repeated neighbours"
         raise MessageError(msg)
-    if len(message.flows) != 8 * columns * len(message.neighbours):
-        msg = f"flows of {len(message.flows)} bytes for {len(message.neighbours)} neighbours"
+    if len(message.flows) != 8 * columns * len(neighbours):
+        msg = f"flows of {len(message.flows)} bytes for {len(neighbours)} neighbours"
         raise MessageError(msg)
-    state = np.frombuffer(message.state, dtype="<f8")
-    flows = np.frombuffer(message.flows, dtype="<f8").reshape(len(message.neighbours), columns)
-    if not (np.all(np.isfinite(state)) and np.all(np.isfinite(flows))):
-        msg = "consensus values must be finite"
-        raise MessageError(msg)
-    zero = np.unpackbits(np.frombuffer(message.zero, dtype=np.uint8))[:size].astype(bool)
-    return message, state.astype(np.float64), zero, flows.astype(np.float64)

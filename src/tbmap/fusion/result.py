@@ -133,7 +133,10 @@ class ErrorTracker:
         """
         if rows is None:
             error = np.abs(masses - self.reference_dense).max(axis=1)
-            local = np.abs(masses - self.component_dense[self.component]).max(axis=1)
+            if len(self.members) == 1:  # connected: the component's combination is the team's
+                local = error
+            else:
+                local = np.abs(masses - self.component_dense[self.component]).max(axis=1)
             self._local = local
         else:
             error = self.rows[-1].copy()
