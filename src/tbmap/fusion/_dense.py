@@ -40,19 +40,21 @@ def masses_from_log_commonality(
 ) -> NDArray[np.float64]:
     """Return the (R, 2**n) masses whose commonalities are exp(log_q), 0 where ``zero``.
 
-    The inverse Möbius transform runs in place on the fresh commonality array (the
-    consensus rounds call this on every robot's vector, every round).
+    The consensus rounds call this on every robot's vector every round, so it works on a
+    subsets-by-robots copy: the inverse Möbius transform's passes then run over
+    contiguous rows of robots, about twice as fast as over strided subsets. The result
+    is a transposed view.
     """
-    q = np.minimum(log_q, 0.0)
+    q = np.minimum(log_q.T, 0.0, order="C")
     np.exp(q, out=q)
     if zero is not None:
-        q[zero] = 0.0
-    n = q.shape[-1].bit_length() - 1
-    rows = q.reshape(-1, q.shape[-1])
+        q *= ~zero.T
+    n = q.shape[0].bit_length() - 1
     for i in range(n):
-        view = rows.reshape(rows.shape[0], -1, 2, 1 << i)
-        view[:, :, 0, :] -= view[:, :, 1, :]
-    return q
+        view = q.reshape(-1, 2, 1 << i, q.shape[1])
+        view[:, 0] -= view[:, 1]
+    result: NDArray[np.float64] = q.T
+    return result
 
 
 def to_mass_function(frame: Frame, row: NDArray[np.float64]) -> MassFunction:

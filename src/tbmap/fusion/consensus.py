@@ -136,7 +136,8 @@ def run_consensus(
     spreading = True
     done = 0
     for r in range(1, rounds + 1):
-        if worst <= tol:
+        # A team that is already within tol still talks once (it cannot know without).
+        if worst <= tol and (r > 1 or not edges.src.size):
             break
         packed = np.packbits(zero, axis=1)
         senders = [i for i in range(count) if adjacency[i]]

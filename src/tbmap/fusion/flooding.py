@@ -71,6 +71,7 @@ def run_flooding(
     bytes_by_round = [0]
     frame_key = frame_id(frame)
     items_cache: dict[tuple[int, int], tuple[MassFunction, Assignment]] = {}
+    checked: dict[tuple[int, tuple[tuple[int, float], ...]], MassFunction] = {}
 
     logs, zero = log_commonalities(assignments)
     team_logs = np.where(zero, LOG_ZERO, logs)  # exp(sum) is 0 wherever one q is 0
@@ -122,7 +123,9 @@ def run_flooding(
         for j, data in deliveries:
             try:
                 if data not in decoded:
-                    message, items_in = read_assignment_message(data, frame=frame, count=count)
+                    message, items_in = read_assignment_message(
+                        data, frame=frame, count=count, checked=checked
+                    )
                     ack = (
                         np.unpackbits(np.frombuffer(message.known, np.uint8))[:count].astype(bool)
                         if message.known

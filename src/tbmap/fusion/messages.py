@@ -164,7 +164,11 @@ def _check_header(sender: int, frame_value: int, frame: Frame, count: int) -> No
 
 
 def read_assignment_message(
-    data: bytes, *, frame: Frame, count: int
+    data: bytes,
+    *,
+    frame: Frame,
+    count: int,
+    checked: dict[tuple[int, tuple[tuple[int, float], ...]], MassFunction] | None = None,
 ) -> tuple[AssignmentMessage, dict[int, MassFunction]]:
     """Decode and check an :class:`AssignmentMessage`; return it and its assignments.
 
@@ -176,6 +180,9 @@ def read_assignment_message(
         The frame the receiver works on; the message's frame id must be its id.
     count : int
         Team size: robot ids are ``0 .. count-1``.
+    checked : dict, optional
+        Items that passed the checks before, by (robot, focal pairs); a relayed item seen
+        again is taken from here instead of being checked again. Updated in place.
 
     Raises
     ------
@@ -208,6 +215,10 @@ def read_assignment_message(
         if item.robot in result:
             msg = f"robot {item.robot}'s assignment appears twice in one message"
             raise MessageError(msg)
+        key = (item.robot, tuple(item.focal)) if checked is not None else None
+        if key is not None and checked is not None and key in checked:
+            result[item.robot] = checked[key]
+            continue
         masses: dict[int, float] = {}
         for mask, mass in item.focal:
             if mask > frame.full:
@@ -225,6 +236,8 @@ def read_assignment_message(
         except InvalidMassError as exc:
             msg = f"robot {item.robot}: {exc}"
             raise MessageError(msg) from exc
+        if key is not None and checked is not None:
+            checked[key] = result[item.robot]
     return message, result
 
 
