@@ -86,14 +86,13 @@ def _centralised_s(masses: list[MassFunction], repeats: int) -> float:
     return float(np.median(times))
 
 
-def _scaling(quick: bool) -> dict[str, FusionResult]:
+def _scaling(quick: bool) -> None:
     print("### Rounds, bytes and wall time to reach 1e-6 (random geometric graphs)\n")
     print(
         "| frame | robots | diameter | strategy | rounds to 1e-6 | team bytes to 1e-6 "
         "| bytes per robot | wall s | ms per round | error at end | wall / centralised |"
     )
     print("|---|---|---|---|---|---|---|---|---|---|---|")
-    kept: dict[str, FusionResult] = {}
     for frame, name in ((TYPES, "type (5)"), (ORIENTED, "oriented (15)")):
         for count in (10, 100, 1000):
             if quick and frame is ORIENTED and count == 1000:
@@ -117,9 +116,6 @@ def _scaling(quick: bool) -> dict[str, FusionResult]:
                     f"| {result.max_error:.1e} | {wall / central:.0f} |",
                     flush=True,
                 )
-                if frame is TYPES and count == 100:
-                    kept[strategy] = result
-    return kept
 
 
 def _corridor_step_two(robot: int, combined: MassFunction) -> MassFunction:
@@ -184,37 +180,52 @@ def _conflict_note() -> None:
             )
 
 
-def _plot(results: dict[str, FusionResult]) -> None:
+def _plot() -> None:
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    graph, masses = team(TYPES, 100, seed=100)
     fig, ax = plt.subplots(figsize=(6.4, 4.0))
-    styles = {"broadcast": "o-", "flooding": "s-", "consensus": "-"}
-    for strategy, result in results.items():
+    styles = {"broadcast": "o--", "flooding": "s-", "consensus": "-"}
+    last = 0
+    for strategy in STRATEGIES:
+        result = fuse(masses, graph, strategy=strategy, tol=1e-12)
         worst = np.maximum(result.error_by_round.max(axis=1), 1e-17)
         median = np.maximum(np.median(result.error_by_round, axis=1), 1e-17)
         rounds = np.arange(worst.size)
-        (line,) = ax.plot(rounds, worst, styles[strategy], label=f"{strategy} (worst robot)", ms=3)
-        ax.plot(rounds, median, ":", color=line.get_color(), label=f"{strategy} (median robot)")
+        last = max(last, int(rounds[-1]))
+        big = strategy == "broadcast"  # hollow and larger: it sits under flooding's start
+        (line,) = ax.plot(
+            rounds,
+            worst,
+            styles[strategy],
+            label=f"{strategy}, worst robot",
+            ms=9 if big else 4,
+            mfc="none" if big else None,
+        )
+        ax.plot(rounds, median, ":", color=line.get_color(), label=f"{strategy}, median robot")
+        print(f"figure: {strategy} ran {result.rounds} rounds, worst error {result.max_error:.1e}")
     ax.axhline(TOL, color="grey", lw=0.8, ls="--")
     ax.set_yscale("log")
     ax.set_xscale("symlog", linthresh=10)
-    ax.set_xlabel("round")
+    ax.set_xlim(0, last * 1.05)
+    ax.set_xlabel("round (linear to 10, then log)")
     ax.set_ylabel("max |m - m_centralised| (exact 0 drawn at 1e-17)")
-    ax.set_title("100 robots, random geometric graph, type frame")
-    ax.legend(fontsize=7)
+    ax.set_title("100 robots, random geometric graph, type frame; broadcast stops after 1 round")
+    ax.title.set_fontsize(9)
+    ax.legend(fontsize=7, loc="lower left", bbox_to_anchor=(0.3, 0.05))
     fig.tight_layout()
     FIGURE.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(FIGURE, dpi=120)
     plt.close(fig)
-    print(f"\nfigure: {FIGURE.relative_to(FIGURE.parent.parent.parent)}")
+    print(f"figure: {FIGURE.relative_to(FIGURE.parent.parent.parent)}")
 
 
 def run(quick: bool) -> None:
     """Print the tables (``quick`` skips the 1,000-robot oriented team) and draw the figure."""
-    results = _scaling(quick)
+    _scaling(quick)
     _budget(quick)
     _conflict_note()
-    _plot(results)
+    _plot()

@@ -119,7 +119,10 @@ def run_flooding(
         deliveries.extend((j, data) for t, j, data in injected if t == r)
         # Within a round, messages arrive in no particular order; results must not care.
         deliveries = [deliveries[k] for k in rng.permutation(len(deliveries))]
-        decoded: dict[bytes, tuple[int, NDArray[np.bool_] | None, dict[int, MassFunction]]] = {}
+        decoded: dict[
+            bytes,
+            tuple[int, NDArray[np.bool_] | None, dict[int, MassFunction], NDArray[np.int64]],
+        ] = {}
         for j, data in deliveries:
             try:
                 if data not in decoded:
@@ -131,18 +134,20 @@ def run_flooding(
                         if message.known
                         else None
                     )
-                    decoded[data] = (message.sender, ack, items_in)
-                sender, ack, items_in = decoded[data]
+                    keys = np.fromiter(items_in, dtype=np.int64, count=len(items_in))
+                    decoded[data] = (message.sender, ack, items_in, keys)
+                sender, ack, items_in, keys = decoded[data]
                 if sender not in neighbour_sets[j]:
                     msg = f"robot {j} got a message from robot {sender}, not a neighbour"
                     raise MessageError(msg)
             except MessageError:
                 rejected[j] += 1
                 continue
-            for k, m in items_in.items():
-                if not held[j, k]:
-                    held[j, k] = True
-                    store[j][k] = m
+            fresh = keys[~held[j, keys]]
+            if fresh.size:
+                held[j, fresh] = True
+                for k in fresh.tolist():
+                    store[j][k] = items_in[k]
             if items_in:
                 owes_ack[j] = True
             if ack is not None:
