@@ -36,18 +36,27 @@ def log_commonalities(
 
 
 def masses_from_log_commonality(
-    log_q: NDArray[np.float64], zero: NDArray[np.bool_] | None = None
+    log_q: NDArray[np.float64],
+    zero: NDArray[np.bool_] | None = None,
+    scale: NDArray[np.float64] | None = None,
 ) -> NDArray[np.float64]:
     """Return the (R, 2**n) masses whose commonalities are exp(log_q), 0 where ``zero``.
+
+    With ``scale`` (shape (R,)), row r's log-commonalities are first multiplied by
+    ``scale[r]`` (consensus: the team size times the average).
 
     The consensus rounds call this on every robot's vector every round, so it works on a
     subsets-by-robots copy: the inverse Möbius transform's passes then run over
     contiguous rows of robots, about twice as fast as over strided subsets. The result
     is a transposed view.
     """
-    q = np.minimum(log_q.T, 0.0, order="C")
+    if scale is None:
+        q = np.minimum(log_q.T, 0.0, order="C")
+    else:
+        q = np.multiply(log_q.T, scale, order="C")
+        np.minimum(q, 0.0, out=q)
     np.exp(q, out=q)
-    if zero is not None:
+    if zero is not None and zero.any():
         q *= ~zero.T
     n = q.shape[0].bit_length() - 1
     for i in range(n):

@@ -124,8 +124,7 @@ def run_consensus(
             )
         else:
             team = component_size
-        scaled = state[:, :size] * team[:, None]
-        return masses_from_log_commonality(scaled, zero)
+        return masses_from_log_commonality(state[:, :size], zero, scale=team)
 
     bytes_sent = np.zeros(count, dtype=np.int64)
     messages_sent = np.zeros(count, dtype=np.int64)
