@@ -110,6 +110,19 @@ def test_robots_on_different_candidates_fuse_step_two_apart() -> None:
     assert np.all(result.bytes_sent > result.first.bytes_sent)
 
 
-def test_step_two_must_return_a_mass_function() -> None:
+def test_step_two_must_return_a_mass_function_or_none() -> None:
     with pytest.raises(NetworkError, match="step_two"):
-        fuse_two_step([_type_assignment()] * 2, lambda i, m: None, nx.complete_graph(2))  # type: ignore[arg-type,return-value]
+        fuse_two_step([_type_assignment()] * 2, lambda i, m: "O:NS", nx.complete_graph(2))  # type: ignore[arg-type,return-value]
+
+
+def test_a_robot_without_candidates_sits_step_two_out() -> None:
+    build = _step_two(["W", "E", "W"])
+    result = fuse_two_step(
+        [_type_assignment()] * 3,
+        lambda i, m: None if i == 1 else build(i, m),
+        nx.complete_graph(3),
+    )
+    assert result.per_robot[1] is None
+    assert result.groups == ((0, 2),)
+    assert result.bytes_sent[1] == result.first.bytes_sent[1]
+    assert result.per_robot[0] == result.per_robot[2]

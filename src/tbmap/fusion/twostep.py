@@ -30,8 +30,10 @@ from tbmap.fusion.strategies import Strategy, fuse
 
 __all__ = ["StepTwo", "TwoStepResult", "fuse_two_step"]
 
-StepTwo = Callable[[int, MassFunction], MassFunction]
-"""``step_two(robot, type_combination)``: that robot's assignment for step 2."""
+StepTwo = Callable[[int, MassFunction], MassFunction | None]
+"""``step_two(robot, type_combination)``: that robot's step-2 assignment, or None.
+
+None means the robot takes no part in step 2 (step 1 left it no candidate type)."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -47,8 +49,9 @@ class TwoStepResult:
         robots agree on the candidates); robot ids inside a run are positions in the group.
     groups : tuple of tuple of int
         The robots of each step-2 run.
-    per_robot : tuple of MassFunction
-        Each robot's step-2 combination, in robot order.
+    per_robot : tuple of MassFunction or None
+        Each robot's step-2 combination, in robot order; None for a robot whose
+        ``step_two`` returned None.
     bytes_sent : ndarray of int64, shape (N,)
         Bytes each robot sent over both steps.
     """
@@ -56,7 +59,7 @@ class TwoStepResult:
     first: FusionResult
     second: tuple[FusionResult, ...]
     groups: tuple[tuple[int, ...], ...]
-    per_robot: tuple[MassFunction, ...]
+    per_robot: tuple[MassFunction | None, ...]
     bytes_sent: NDArray[np.int64]
 
     def __post_init__(self) -> None:
@@ -93,9 +96,11 @@ def fuse_two_step(
     ----------
     type_assignments : sequence of MassFunction, length N
         Each robot's assignment on the type frame.
-    step_two : callable (robot, MassFunction) -> MassFunction
+    step_two : callable (robot, MassFunction) -> MassFunction or None
         Given a robot and its step-1 combination, that robot's step-2 assignment (on the
-        frame of the candidates' orientations).
+        frame of the candidates' orientations), or None to sit step 2 out. With
+        :mod:`tbmap.evidence`: ``lambda i, m: assign_step_two(observations[i],
+        candidate_types(m))``.
     graph, strategy, rounds, tol, loss, rng, team_size
         As for :func:`~tbmap.fusion.fuse`, used by both steps (``rounds`` for each).
 
@@ -130,16 +135,19 @@ def fuse_two_step(
         )
 
     first = run(type_assignments, graph, seeds[0])
-    oriented = []
+    oriented: list[MassFunction | None] = []
     for i in range(count):
         m = step_two(i, first.per_robot[i])
-        if not isinstance(m, MassFunction):
-            msg = f"step_two must return a MassFunction, got {type(m).__name__} for robot {i}"
+        if m is not None and not isinstance(m, MassFunction):
+            msg = (
+                f"step_two must return a MassFunction or None, got {type(m).__name__} for robot {i}"
+            )
             raise NetworkError(msg)
         oriented.append(m)
     by_frame: dict[Frame, list[int]] = {}
     for i, m in enumerate(oriented):
-        by_frame.setdefault(m.frame, []).append(i)
+        if m is not None:
+            by_frame.setdefault(m.frame, []).append(i)
     groups = tuple(tuple(g) for g in sorted(by_frame.values(), key=min))
     second_seeds = seeds[1].spawn(len(groups))
     second: list[FusionResult] = []
@@ -147,7 +155,7 @@ def fuse_two_step(
     bytes_sent = first.bytes_sent.astype(np.int64).copy()
     for group, seed in zip(groups, second_seeds, strict=True):
         sub = nx.relabel_nodes(graph.subgraph(group), {r: k for k, r in enumerate(group)})
-        step = run([oriented[i] for i in group], sub, seed)
+        step = run([m for i in group if (m := oriented[i]) is not None], sub, seed)
         second.append(step)
         for k, i in enumerate(group):
             per_robot[i] = step.per_robot[k]
@@ -156,6 +164,6 @@ def fuse_two_step(
         first=first,
         second=tuple(second),
         groups=groups,
-        per_robot=tuple(m for m in per_robot if m is not None),
+        per_robot=tuple(per_robot),
         bytes_sent=bytes_sent,
     )
