@@ -15,6 +15,8 @@ from tbmap.belief import Frame, MassFunction, superset_sum
 # 10**8 of them stays finite, and exp of anything this negative is exactly 0.
 LOG_ZERO = -1e300
 
+_CACHE_BYTES = 1 << 20
+
 
 def dense_masses(assignments: Sequence[MassFunction]) -> NDArray[np.float64]:
     """Return the masses as a (robots, 2**n) array indexed by subset mask."""
@@ -59,8 +61,17 @@ def masses_from_log_commonality(
     if zero is not None and zero.any():
         q *= ~zero.T
     n = q.shape[0].bit_length() - 1
-    for i in range(n):
-        view = q.reshape(-1, 2, 1 << i, q.shape[1])
+    robots = q.shape[1]
+    # The first passes touch only blocks of 2**k subsets: run them block by block while a
+    # block (about 1 MB) stays in cache, then the remaining passes over the whole array.
+    k = min(n, max(0, (_CACHE_BYTES // (8 * max(robots, 1))).bit_length() - 1))
+    for lo in range(0, q.shape[0], 1 << k):
+        block = q[lo : lo + (1 << k)]
+        for i in range(k):
+            view = block.reshape(-1, 2, 1 << i, robots)
+            view[:, 0] -= view[:, 1]
+    for i in range(k, n):
+        view = q.reshape(-1, 2, 1 << i, robots)
         view[:, 0] -= view[:, 1]
     result: NDArray[np.float64] = q.T
     return result
