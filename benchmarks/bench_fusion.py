@@ -4,9 +4,10 @@ Teams of 10, 100 and 1,000 robots dropped on a unit square, linked as a random g
 graph of range twice the connectivity threshold sqrt(ln N / (pi N)). Three robots see the
 place (assignments shaped like eq. 2-3: m(A) = 0.6, m(Omega) = 0.1, the rest on the sets
 A minus one pattern); all others are out of sensing range and vacuous. (When every robot
-of a large team has evidence, the combination is all conflict, m(empty) ~ 1, and every
-strategy is "within 1e-6" after one round: see the last table.) The baseline is the
-centralised combination (``conjunctive`` of all assignments) timed in the same run.
+of a large team has evidence, the combination tends to all conflict, m(empty) -> 1, and
+the absolute mass error becomes small long before the information has spread: see the
+last table.) The baseline is the centralised combination (``conjunctive`` of all
+assignments) timed in the same run.
 
 Also: the bytes per decision of broadcast, two-step and joint fusion for small teams
 against a ZigBee link's budget (250 kbit/s shared by the team, one decision every 0.2 s),
@@ -166,17 +167,21 @@ def _budget(quick: bool) -> None:
                 print(f"| {count} | complete | {strategy}, {label} | {total:,} | {share:.1%} |")
 
 
-def _conflict_note() -> None:
+def _conflict_note(quick: bool) -> None:
     print("\n### Every robot informed: the combination of a large team is all conflict\n")
-    print("| robots | strategy | m(empty) of the team | rounds to 1e-6 |")
-    print("|---|---|---|---|")
-    for count in (10, 100):
+    print("| robots | strategy | m(empty) of the team | rounds to 1e-6 | all heard by then |")
+    print("|---|---|---|---|---|")
+    for count in (10, 100) if quick else (10, 100, 1000):
         graph, masses = team(TYPES, count, seed=count, informed=None)
         for strategy in ("flooding", "consensus"):
             result, _ = _timed(masses, graph, strategy, None)
+            reached = result.rounds_to(TOL)
+            early = (
+                None if reached is None else fuse(masses, graph, strategy=strategy, rounds=reached)
+            )  # type: ignore[arg-type]
+            heard = "-" if early is None else ("yes" if early.all_heard else "no")
             print(
-                f"| {count} | {strategy} | {result.reference.conflict:.6f} "
-                f"| {result.rounds_to(TOL)} |"
+                f"| {count} | {strategy} | {result.reference.conflict:.6f} | {reached} | {heard} |"
             )
 
 
@@ -227,5 +232,5 @@ def run(quick: bool) -> None:
     """Print the tables (``quick`` skips the 1,000-robot oriented team) and draw the figure."""
     _scaling(quick)
     _budget(quick)
-    _conflict_note()
+    _conflict_note(quick)
     _plot()
