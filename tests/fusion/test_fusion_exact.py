@@ -120,3 +120,19 @@ def test_bad_arguments_are_clear_errors() -> None:
     with pytest.raises(TypeError, match="sequence"):
         fuse(masses[0], graph)  # type: ignore[arg-type]
     assert TYPES.full == 31
+
+
+def test_a_result_is_immutable_and_reports_rounds_and_bytes_to_a_tolerance() -> None:
+    masses = random_assignments(6, rng=7)
+    result = fuse(masses, nx.path_graph(6), strategy="flooding")
+    with pytest.raises(AttributeError):
+        result.rounds = 0  # type: ignore[misc]
+    with pytest.raises(ValueError, match="read-only"):
+        result.bytes_sent[0] = 0
+    with pytest.raises(ValueError, match="read-only"):
+        result.error_by_round[0, 0] = 0.0
+    assert result.rounds_to(1e-12) == 5
+    assert result.bytes_to(1e-12) == result.bytes_by_round[:6].sum()
+    assert result.rounds_to(-1.0) is None
+    assert result.bytes_to(-1.0) is None
+    assert result.bytes_by_round[0] == 0
