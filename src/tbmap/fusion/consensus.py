@@ -27,7 +27,7 @@ from __future__ import annotations
 
 import logging
 from collections.abc import Sequence
-from typing import Literal
+from typing import Literal, cast
 
 import networkx as nx
 import numpy as np
@@ -148,7 +148,8 @@ def run_consensus(
                     key,
                     degree[i],
                     int(leader[i]),
-                    state[i].tobytes(),
+                    # msgpack takes any bytes-like value: skip one copy of the vector.
+                    cast(bytes, memoryview(state[i])),
                     packed[i].tobytes(),
                     adjacency[i] if lossy else [],
                     flows[edges.ptr[i] : edges.ptr[i + 1]].tobytes() if lossy else b"",

@@ -298,12 +298,18 @@ def read_consensus_round(
     states = np.frombuffer(b"".join(m.state for m in decoded), dtype="<f8")
     states = states.reshape(len(decoded), columns)
     flows = np.frombuffer(b"".join(m.flows for m in decoded), dtype="<f8").reshape(-1, columns)
-    if not (np.isfinite(states).all() and np.isfinite(flows).all()):
+    if not (_all_finite(states) and _all_finite(flows)):
         msg = "consensus values must be finite"
         raise MessageError(msg)
     packed = np.frombuffer(b"".join(m.zero for m in decoded), dtype=np.uint8)
     zero = np.unpackbits(packed.reshape(len(decoded), -1), axis=1)[:, :size].astype(bool)
     return decoded, states, zero, flows
+
+
+def _all_finite(values: NDArray[np.float64]) -> bool:
+    # One pass, no temporary: a sum is finite only if every term is (inf and nan
+    # propagate); only a sum that overflows needs the exact check.
+    return bool(np.isfinite(values.sum()) or np.isfinite(values).all())
 
 
 def _check_consensus(message: ConsensusMessage, frame: Frame, count: int, columns: int) -> None:
