@@ -15,7 +15,7 @@ from tbmap.evidence import (
     joint_decision,
     two_step_decision,
 )
-from tbmap.fusion import fuse, fuse_two_step
+from tbmap.fusion import evidence_step_two, fuse, fuse_two_step
 
 # Paper Fig. 6: what robot 1 and robot 2 see along scenario 1 (SPEC section 10).
 FIG6 = [
@@ -43,7 +43,12 @@ def test_fig6_two_step_over_the_network_decides_like_the_centralised_team(
 ) -> None:
     types = [assign(o, frame="type") for o in observations]
     result = fuse_two_step(
-        types, _step_two(observations), nx.complete_graph(2), strategy=strategy, loss=loss, rng=1
+        types,
+        evidence_step_two(observations),
+        nx.complete_graph(2),
+        strategy=strategy,
+        loss=loss,
+        rng=1,
     )  # type: ignore[arg-type]
     centralised = decide_two_step(observations)
     for robot in range(2):
@@ -72,3 +77,26 @@ def test_fig6_joint_over_the_network_agrees_and_costs_more_under_consensus(
     assert decide_joint(observations).oriented_estimate == expected
     # Dense vectors of 2**15 subsets against 2**5 then 2**|candidates' orientations|.
     assert two_step.total_bytes * 50 < joint.bytes_sent.sum()
+
+
+def test_a_hand_written_step_two_gives_what_evidence_step_two_gives() -> None:
+    observations = ["W_N C_SW", "W_N C_SE", "W_N"]
+    types = [assign(o, frame="type") for o in observations]
+    graph = nx.path_graph(3)
+    mine = fuse_two_step(types, _step_two(observations), graph, strategy="flooding")
+    theirs = fuse_two_step(types, evidence_step_two(observations), graph, strategy="flooding")
+    assert mine.per_robot == theirs.per_robot
+    assert mine.bytes_sent.tolist() == theirs.bytes_sent.tolist()
+
+
+def test_total_conflict_in_step_one_leaves_step_two_out() -> None:
+    # Two robots, two dogmatic and contradictory type assignments: no candidate remains.
+    types = [
+        MassFunction.categorical(assign("W_N", frame="type").frame, ["L"]),
+        MassFunction.categorical(assign("W_N", frame="type").frame, ["X"]),
+    ]
+    result = fuse_two_step(types, evidence_step_two(["V_NE", "C_SE"]), nx.complete_graph(2))
+    assert result.per_robot == (None, None)
+    assert result.second == ()
+    decision = two_step_decision(result.first.per_robot[0], result.per_robot[0])
+    assert decision.oriented_estimate is None

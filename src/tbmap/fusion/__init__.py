@@ -21,7 +21,7 @@ from tbmap.fusion.messages import (
 from tbmap.fusion.network import check_graph, complete_graph, disk_graph, random_geometric_graph
 from tbmap.fusion.result import FusionResult
 from tbmap.fusion.strategies import STRATEGIES, Strategy, fuse
-from tbmap.fusion.twostep import StepTwo, TwoStepResult, fuse_two_step
+from tbmap.fusion.twostep import StepTwo, TwoStepResult, evidence_step_two, fuse_two_step
 
 __all__ = [
     "STRATEGIES",
@@ -35,6 +35,7 @@ __all__ = [
     "complete_graph",
     "disk_graph",
     "encode",
+    "evidence_step_two",
     "frame_id",
     "fuse",
     "fuse_two_step",

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import networkx as nx
 import numpy as np
@@ -23,17 +24,51 @@ from numpy.typing import NDArray
 
 from tbmap.belief import Frame, MassFunction
 from tbmap.errors import NetworkError
+from tbmap.evidence import Observation, assign_step_two, candidate_types
 from tbmap.fusion.consensus import TeamSize
 from tbmap.fusion.network import check_graph
 from tbmap.fusion.result import FusionResult
 from tbmap.fusion.strategies import Strategy, fuse
 
-__all__ = ["StepTwo", "TwoStepResult", "fuse_two_step"]
+__all__ = ["StepTwo", "TwoStepResult", "evidence_step_two", "fuse_two_step"]
 
 StepTwo = Callable[[int, MassFunction], MassFunction | None]
 """``step_two(robot, type_combination)``: that robot's step-2 assignment, or None.
 
 None means the robot takes no part in step 2 (step 1 left it no candidate type)."""
+
+
+def evidence_step_two(observations: Sequence[Observation], **evidence: Any) -> StepTwo:
+    """Return the step-2 function of :mod:`tbmap.evidence` for the robots' observations.
+
+    Robot i's step-2 assignment is ``assign_step_two(observations[i], candidate_types(m))``
+    where m is its step-1 combination; a robot left with no candidate (total conflict)
+    sits step 2 out.
+
+    Parameters
+    ----------
+    observations : sequence of Observation
+        One per robot (labels, or perception's extractions).
+    **evidence
+        Passed to :func:`~tbmap.evidence.assign_step_two` (``eta``, ``zeta``, ...).
+
+    Examples
+    --------
+    >>> from tbmap.evidence import assign
+    >>> seen = ["W_W", "W_E"]
+    >>> types = [assign(o, frame="type") for o in seen]
+    >>> result = fuse_two_step(types, evidence_step_two(seen), nx.complete_graph(2))
+    >>> print(result.per_robot[0].format(3))
+    {O:NS}=0.81;{O:NS,T:NES}=0.09;{O:NS,T:NSW}=0.09;{O:NS,O:EW,T:NES,T:ESW,T:NSW,T:NEW}=0.01
+    """
+
+    def build(robot: int, combined: MassFunction) -> MassFunction | None:
+        candidates = candidate_types(combined)
+        if not candidates:
+            return None
+        return assign_step_two(observations[robot], candidates, **evidence)
+
+    return build
 
 
 @dataclass(frozen=True, slots=True)
