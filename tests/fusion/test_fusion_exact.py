@@ -117,6 +117,9 @@ def test_bad_arguments_are_clear_errors() -> None:
         fuse(masses, nx.path_graph(4))
     with pytest.raises(FrameMismatchError):
         fuse([*masses[:2], MassFunction.vacuous(ORIENTED)], graph)
+    big = Frame([f"e{i}" for i in range(21)])
+    with pytest.raises(NetworkError, match="at most 20"):
+        fuse([MassFunction.vacuous(big)] * 2, nx.complete_graph(2))
     with pytest.raises(TypeError, match="sequence"):
         fuse(masses[0], graph)  # type: ignore[arg-type]
     assert TYPES.full == 31

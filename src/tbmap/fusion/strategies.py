@@ -17,12 +17,15 @@ from tbmap.fusion.flooding import run_flooding
 from tbmap.fusion.network import check_graph
 from tbmap.fusion.result import ErrorTracker, FusionResult
 
-__all__ = ["STRATEGIES", "Strategy", "fuse"]
+__all__ = ["MAX_ELEMENTS", "STRATEGIES", "Strategy", "fuse"]
 
 Strategy = Literal["broadcast", "flooding", "consensus"]
 STRATEGIES: tuple[Strategy, ...] = ("broadcast", "flooding", "consensus")
 
 _CONSENSUS_ROUNDS = 20_000
+
+MAX_ELEMENTS = 20
+"""Largest frame :func:`fuse` takes: consensus states and error tracking are dense."""
 
 
 def fuse(
@@ -82,7 +85,8 @@ def fuse(
     Raises
     ------
     NetworkError
-        When the graph's nodes are not ``0 .. N-1`` or an argument is out of range.
+        When the graph's nodes are not ``0 .. N-1``, an argument is out of range, or the
+        frame has more than :data:`MAX_ELEMENTS` elements.
     FrameMismatchError
         When the assignments are not on one frame.
 
@@ -101,7 +105,13 @@ def fuse(
         msg = "assignments must be a sequence of MassFunction, one per robot"
         raise TypeError(msg)
     assignments = list(assignments)
-    check_same_frame(assignments)
+    frame = check_same_frame(assignments)
+    if len(frame) > MAX_ELEMENTS:
+        msg = (
+            f"fuse tracks every robot on dense vectors of 2**n subsets: frames of at most "
+            f"{MAX_ELEMENTS} elements, got {len(frame)}"
+        )
+        raise NetworkError(msg)
     count = len(assignments)
     graph = check_graph(graph, count)
     if strategy not in STRATEGIES:
