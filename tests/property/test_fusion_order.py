@@ -70,3 +70,17 @@ def test_relabelling_the_robots_permutes_the_results(
         assert a.per_robot[i].max_abs_difference(b.per_robot[k]) <= 1e-9
         assert {order[j] for j in a.heard[i]} == set(b.heard[k])
     assert np.isclose(a.bytes_sent.sum(), b.bytes_sent.sum(), rtol=0.05)
+
+
+@given(teams(), st.floats(0.05, 0.6), st.integers(0, 2**32 - 1), st.integers(0, 2**32 - 1))
+def test_lossy_flooding_ends_where_lossless_flooding_does(
+    team: tuple[nx.Graph, list[MassFunction]], loss: float, seed_a: int, seed_b: int
+) -> None:
+    graph, masses = team
+    # Which copies are lost, and in which order the rest arrive, changes the rounds and
+    # the bytes, never the result once everything got through.
+    a = fuse(masses, graph, strategy="flooding", loss=loss, rng=seed_a)
+    b = fuse(masses, graph, strategy="flooding", loss=loss, rng=seed_b)
+    assert a.all_heard
+    assert b.all_heard
+    assert a.per_robot == b.per_robot == fuse(masses, graph, strategy="flooding").per_robot

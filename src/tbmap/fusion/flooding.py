@@ -81,6 +81,7 @@ def run_flooding(
     done = 0
     for r in range(1, rounds + 1):
         transmissions: list[tuple[int, bytes]] = []
+        waiting = False
         for i in range(count):
             if not adjacency[i]:
                 continue
@@ -90,7 +91,9 @@ def run_flooding(
                 confirmed = np.ones(count, dtype=bool)
                 for j in adjacency[i]:
                     confirmed &= acked[(i, j)]
-                items |= candidates & relayed[i] & ~confirmed & (r - last_sent[i] >= 2)
+                unconfirmed = candidates & relayed[i] & ~confirmed
+                waiting |= bool(unconfirmed.any())
+                items |= unconfirmed & (r - last_sent[i] >= 2)
             if not (items.any() or (reliable and (owes_ack[i] or r == 1))):
                 continue
             chosen = np.flatnonzero(items).tolist()
@@ -105,7 +108,8 @@ def run_flooding(
             relayed[i, chosen] = True
             last_sent[i, chosen] = r
         bytes_by_round.append(sum(len(d) for _, d in transmissions))
-        if not transmissions and not any(t[0] == r for t in injected):
+        # Quiet: nothing sent, no retry pending, nothing injected later on.
+        if not transmissions and not waiting and not any(t[0] >= r for t in injected):
             bytes_by_round.pop()
             break
         owes_ack[:] = False
