@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import networkx as nx
 import numpy as np
-from hypothesis import given
+from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from tbmap.belief import Frame, MassFunction, conjunctive
@@ -84,3 +84,22 @@ def test_lossy_flooding_ends_where_lossless_flooding_does(
     assert a.all_heard
     assert b.all_heard
     assert a.per_robot == b.per_robot == fuse(masses, graph, strategy="flooding").per_robot
+
+
+@settings(max_examples=30)
+@given(
+    teams(),
+    st.floats(0.05, 0.7),
+    st.integers(0, 2**32 - 1),
+    st.sampled_from(["known", "estimated"]),
+)
+def test_lossy_consensus_still_reaches_the_team_combination(
+    team: tuple[nx.Graph, list[MassFunction]], loss: float, seed: int, team_size: str
+) -> None:
+    graph, masses = team
+    result = fuse(
+        masses, graph, strategy="consensus", loss=loss, rng=seed, tol=1e-9, team_size=team_size
+    )  # type: ignore[arg-type]
+    expected = conjunctive(*masses)
+    for m in result.per_robot:
+        assert m.max_abs_difference(expected) <= 1e-9
