@@ -74,7 +74,10 @@ def fuse(
         estimates it by a second consensus in the same messages.
     injected : sequence of (round, receiver, bytes)
         Extra messages delivered to ``receiver`` in ``round`` (tests of foreign or
-        malformed traffic); they are checked like any message.
+        malformed traffic); they are checked like any message. Broadcast and flooding
+        take in a valid one from a neighbour (a duplicate or an early relay is
+        harmless); consensus takes one message per neighbour per round, the round's
+        own, and rejects every extra one.
 
     Returns
     -------
