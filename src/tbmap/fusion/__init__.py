@@ -20,10 +20,11 @@ from tbmap.fusion.messages import (
 )
 from tbmap.fusion.network import check_graph, complete_graph, disk_graph, random_geometric_graph
 from tbmap.fusion.result import FusionResult
-from tbmap.fusion.strategies import STRATEGIES, Strategy, fuse
+from tbmap.fusion.strategies import MAX_ELEMENTS, STRATEGIES, Strategy, fuse
 from tbmap.fusion.twostep import StepTwo, TwoStepResult, evidence_step_two, fuse_two_step
 
 __all__ = [
+    "MAX_ELEMENTS",
     "STRATEGIES",
     "AssignmentMessage",
     "ConsensusMessage",
