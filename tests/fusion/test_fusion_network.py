@@ -7,7 +7,13 @@ import numpy as np
 import pytest
 
 from tbmap.errors import NetworkError
-from tbmap.fusion import check_graph, complete_graph, disk_graph, random_geometric_graph
+from tbmap.fusion import (
+    check_graph,
+    communication_graph,
+    complete_graph,
+    disk_graph,
+    random_geometric_graph,
+)
 
 
 def test_complete_graph_links_every_pair() -> None:
@@ -67,3 +73,15 @@ def test_check_graph_drops_self_loops_and_checks_nodes() -> None:
         check_graph(nx.DiGraph([(0, 1)]), 2)
     with pytest.raises(TypeError, match="networkx"):
         check_graph([(0, 1)], 2)  # type: ignore[arg-type]
+
+
+def test_communication_graph_builds_what_a_scenario_names() -> None:
+    assert communication_graph("complete", count=4).number_of_edges() == 6
+    line = communication_graph("disk", count=3, positions_m=[[0, 0], [1, 0], [2, 0]], range_m=1.0)
+    assert sorted(line.edges()) == [(0, 1), (1, 2)]
+    with pytest.raises(NetworkError, match="positions_m and range_m"):
+        communication_graph("disk", count=3)
+    with pytest.raises(NetworkError, match="count is 2"):
+        communication_graph("disk", count=2, positions_m=[[0, 0]] * 3, range_m=1.0)
+    with pytest.raises(NetworkError, match="kind"):
+        communication_graph("star", count=3)

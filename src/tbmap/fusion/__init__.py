@@ -18,7 +18,13 @@ from tbmap.fusion.messages import (
     read_assignment_message,
     read_consensus_message,
 )
-from tbmap.fusion.network import check_graph, complete_graph, disk_graph, random_geometric_graph
+from tbmap.fusion.network import (
+    check_graph,
+    communication_graph,
+    complete_graph,
+    disk_graph,
+    random_geometric_graph,
+)
 from tbmap.fusion.result import FusionResult
 from tbmap.fusion.strategies import MAX_ELEMENTS, STRATEGIES, Strategy, fuse
 from tbmap.fusion.twostep import StepTwo, TwoStepResult, evidence_step_two, fuse_two_step
@@ -33,6 +39,7 @@ __all__ = [
     "Strategy",
     "TwoStepResult",
     "check_graph",
+    "communication_graph",
     "complete_graph",
     "disk_graph",
     "encode",

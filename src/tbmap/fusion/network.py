@@ -15,6 +15,7 @@ from tbmap.errors import NetworkError
 
 __all__ = [
     "check_graph",
+    "communication_graph",
     "complete_graph",
     "disk_graph",
     "random_geometric_graph",
@@ -120,6 +121,48 @@ def random_geometric_graph(
         if not connected or nx.is_connected(graph):
             return graph, points
     msg = f"no connected graph of {count} robots with range_m={range_m} in {max_tries} draws"
+    raise NetworkError(msg)
+
+
+def communication_graph(
+    kind: str,
+    *,
+    count: int,
+    positions_m: ArrayLike | None = None,
+    range_m: float | None = None,
+) -> nx.Graph:
+    """Return the graph a scenario's ``[fusion]`` table names: complete or disk.
+
+    Parameters
+    ----------
+    kind : {"complete", "disk"}
+    count : int
+        Number of robots.
+    positions_m : array_like, shape (count, 2), metres, world frame
+        Needed by ``"disk"``.
+    range_m : float, metres
+        Needed by ``"disk"``.
+
+    Examples
+    --------
+    >>> communication_graph("complete", count=3).number_of_edges()
+    3
+    >>> g = communication_graph("disk", count=2, positions_m=[[0, 0], [0.4, 0]], range_m=0.3)
+    >>> g.number_of_edges()
+    0
+    """
+    if kind == "complete":
+        return complete_graph(count)
+    if kind == "disk":
+        if positions_m is None or range_m is None:
+            msg = "a disk graph needs positions_m and range_m"
+            raise NetworkError(msg)
+        graph = disk_graph(positions_m, range_m=range_m)
+        if graph.number_of_nodes() != count:
+            msg = f"positions_m holds {graph.number_of_nodes()} robots, count is {count}"
+            raise NetworkError(msg)
+        return graph
+    msg = f"graph kind must be 'complete' or 'disk', got {kind!r}"
     raise NetworkError(msg)
 
 
