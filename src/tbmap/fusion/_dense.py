@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import networkx as nx
 import numpy as np
@@ -14,6 +14,8 @@ from tbmap.belief import Frame, MassFunction, superset_sum
 # Stands for log(0) in sums that BLAS computes: 0 * LOG_ZERO is 0, a sum of up to
 # 10**8 of them stays finite, and exp of anything this negative is exactly 0.
 LOG_ZERO = -1e300
+
+_CACHE_BYTES = 1 << 20
 
 
 def dense_masses(assignments: Sequence[MassFunction]) -> NDArray[np.float64]:
@@ -36,13 +38,43 @@ def log_commonalities(
 
 
 def masses_from_log_commonality(
-    log_q: NDArray[np.float64], zero: NDArray[np.bool_] | None = None
+    log_q: NDArray[np.float64],
+    zero: NDArray[np.bool_] | None = None,
+    scale: NDArray[np.float64] | None = None,
 ) -> NDArray[np.float64]:
-    """Return the (R, 2**n) masses whose commonalities are exp(log_q), 0 where ``zero``."""
-    q = np.exp(np.minimum(log_q, 0.0))
-    if zero is not None:
-        q[zero] = 0.0
-    return superset_sum(q, inverse=True)
+    """Return the (R, 2**n) masses whose commonalities are exp(log_q), 0 where ``zero``.
+
+    With ``scale`` (shape (R,)), row r's log-commonalities are first multiplied by
+    ``scale[r]`` (consensus: the team size times the average).
+
+    The consensus rounds call this on every robot's vector every round, so it works on a
+    subsets-by-robots copy: the inverse Möbius transform's passes then run over
+    contiguous rows of robots, about twice as fast as over strided subsets. The result
+    is a transposed view.
+    """
+    if scale is None:
+        q = np.minimum(log_q.T, 0.0, order="C")
+    else:
+        q = np.multiply(log_q.T, scale, order="C")
+        np.minimum(q, 0.0, out=q)
+    np.exp(q, out=q)
+    if zero is not None and zero.any():
+        q *= ~zero.T
+    n = q.shape[0].bit_length() - 1
+    robots = q.shape[1]
+    # The first passes touch only blocks of 2**k subsets: run them block by block while a
+    # block (about 1 MB) stays in cache, then the remaining passes over the whole array.
+    k = min(n, max(0, (_CACHE_BYTES // (8 * max(robots, 1))).bit_length() - 1))
+    for lo in range(0, q.shape[0], 1 << k):
+        block = q[lo : lo + (1 << k)]
+        for i in range(k):
+            view = block.reshape(-1, 2, 1 << i, robots)
+            view[:, 0] -= view[:, 1]
+    for i in range(k, n):
+        view = q.reshape(-1, 2, 1 << i, robots)
+        view[:, 0] -= view[:, 1]
+    result: NDArray[np.float64] = q.T
+    return result
 
 
 def to_mass_function(frame: Frame, row: NDArray[np.float64]) -> MassFunction:
@@ -58,6 +90,11 @@ def to_mass_function(frame: Frame, row: NDArray[np.float64]) -> MassFunction:
     return MassFunction._from_arrays(frame, nonzero.astype(np.uint64), clipped[nonzero] / total)
 
 
+# Up to this many robots the weight matrix is also kept dense: one BLAS product a round
+# beats any gather-and-reduce of numpy (2,000 robots: a 32 MB matrix).
+_DENSE_ROBOTS = 2000
+
+
 @dataclass(frozen=True, slots=True)
 class SparseRows:
     """A square CSR matrix over robots: row i lists robot i's closed neighbourhood."""
@@ -65,25 +102,34 @@ class SparseRows:
     indptr: NDArray[np.int64]
     indices: NDArray[np.int64]
     data: NDArray[np.float64]
+    matrix: NDArray[np.float64] | None = field(init=False, default=None)
 
-    def matmul(self, dense: NDArray[np.float64], *, chunk: int = 4096) -> NDArray[np.float64]:
-        """Return self @ dense for a (N, C) array, in column chunks to bound memory."""
+    def __post_init__(self) -> None:
+        count = self.indptr.size - 1
+        if count <= _DENSE_ROBOTS:
+            matrix = np.zeros((count, count))
+            rows = np.repeat(np.arange(count), np.diff(self.indptr))
+            matrix[rows, self.indices] = self.data
+            object.__setattr__(self, "matrix", matrix)
+
+    def matmul(self, dense: NDArray[np.float64]) -> NDArray[np.float64]:
+        """Return self @ dense for a (N, C) array."""
+        if self.matrix is not None:
+            product: NDArray[np.float64] = self.matrix @ dense
+            return product
         out = np.empty((self.indptr.size - 1, dense.shape[1]))
-        starts = self.indptr[:-1]
-        for lo in range(0, dense.shape[1], chunk):
-            block = dense[self.indices, lo : lo + chunk] * self.data[:, None]
-            out[:, lo : lo + chunk] = np.add.reduceat(block, starts, axis=0)
+        for i in range(out.shape[0]):
+            lo, hi = self.indptr[i], self.indptr[i + 1]
+            out[i] = self.data[lo:hi] @ dense[self.indices[lo:hi]]
         return out
 
-    def any(self, flags: NDArray[np.bool_], *, chunk: int = 4096) -> NDArray[np.bool_]:
-        """Return, per row, the OR of ``flags`` over its neighbourhood, (N, C) bool."""
-        out = np.empty((self.indptr.size - 1, flags.shape[1]), dtype=bool)
-        starts = self.indptr[:-1]
-        for lo in range(0, flags.shape[1], chunk):
-            out[:, lo : lo + chunk] = np.logical_or.reduceat(
-                flags[self.indices, lo : lo + chunk], starts, axis=0
-            )
-        return out
+    def any(self, flags: NDArray[np.bool_]) -> NDArray[np.bool_]:
+        """Return, per row, the OR of ``flags`` over its entries, (N, C) bool.
+
+        For a 0/1 matrix (as :func:`closed_adjacency`): counting is exact in floating point.
+        """
+        result: NDArray[np.bool_] = self.matmul(flags.astype(np.float64)) > 0.5
+        return result
 
     def min(self, values: NDArray[np.int64]) -> NDArray[np.int64]:
         """Return, per row, the minimum of ``values`` over its neighbourhood."""

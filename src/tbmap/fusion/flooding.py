@@ -71,6 +71,7 @@ def run_flooding(
     bytes_by_round = [0]
     frame_key = frame_id(frame)
     items_cache: dict[tuple[int, int], tuple[MassFunction, Assignment]] = {}
+    checked: dict[tuple[int, tuple[tuple[int, float], ...]], MassFunction] = {}
 
     logs, zero = log_commonalities(assignments)
     team_logs = np.where(zero, LOG_ZERO, logs)  # exp(sum) is 0 wherever one q is 0
@@ -80,6 +81,7 @@ def run_flooding(
     done = 0
     for r in range(1, rounds + 1):
         transmissions: list[tuple[int, bytes]] = []
+        waiting = False
         for i in range(count):
             if not adjacency[i]:
                 continue
@@ -89,7 +91,9 @@ def run_flooding(
                 confirmed = np.ones(count, dtype=bool)
                 for j in adjacency[i]:
                     confirmed &= acked[(i, j)]
-                items |= candidates & relayed[i] & ~confirmed & (r - last_sent[i] >= 2)
+                unconfirmed = candidates & relayed[i] & ~confirmed
+                waiting |= bool(unconfirmed.any())
+                items |= unconfirmed & (r - last_sent[i] >= 2)
             if not (items.any() or (reliable and (owes_ack[i] or r == 1))):
                 continue
             chosen = np.flatnonzero(items).tolist()
@@ -104,7 +108,8 @@ def run_flooding(
             relayed[i, chosen] = True
             last_sent[i, chosen] = r
         bytes_by_round.append(sum(len(d) for _, d in transmissions))
-        if not transmissions and not any(t[0] == r for t in injected):
+        # Quiet: nothing sent, no retry pending, nothing injected later on.
+        if not transmissions and not waiting and not any(t[0] >= r for t in injected):
             bytes_by_round.pop()
             break
         owes_ack[:] = False
@@ -118,28 +123,35 @@ def run_flooding(
         deliveries.extend((j, data) for t, j, data in injected if t == r)
         # Within a round, messages arrive in no particular order; results must not care.
         deliveries = [deliveries[k] for k in rng.permutation(len(deliveries))]
-        decoded: dict[bytes, tuple[int, NDArray[np.bool_] | None, dict[int, MassFunction]]] = {}
+        decoded: dict[
+            bytes,
+            tuple[int, NDArray[np.bool_] | None, dict[int, MassFunction], NDArray[np.int64]],
+        ] = {}
         for j, data in deliveries:
             try:
                 if data not in decoded:
-                    message, items_in = read_assignment_message(data, frame=frame, count=count)
+                    message, items_in = read_assignment_message(
+                        data, frame=frame, count=count, checked=checked
+                    )
                     ack = (
                         np.unpackbits(np.frombuffer(message.known, np.uint8))[:count].astype(bool)
                         if message.known
                         else None
                     )
-                    decoded[data] = (message.sender, ack, items_in)
-                sender, ack, items_in = decoded[data]
+                    keys = np.fromiter(items_in, dtype=np.int64, count=len(items_in))
+                    decoded[data] = (message.sender, ack, items_in, keys)
+                sender, ack, items_in, keys = decoded[data]
                 if sender not in neighbour_sets[j]:
                     msg = f"robot {j} got a message from robot {sender}, not a neighbour"
                     raise MessageError(msg)
             except MessageError:
                 rejected[j] += 1
                 continue
-            for k, m in items_in.items():
-                if not held[j, k]:
-                    held[j, k] = True
-                    store[j][k] = m
+            fresh = keys[~held[j, keys]]
+            if fresh.size:
+                held[j, fresh] = True
+                for k in fresh.tolist():
+                    store[j][k] = items_in[k]
             if items_in:
                 owes_ack[j] = True
             if ack is not None:
