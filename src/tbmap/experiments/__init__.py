@@ -8,7 +8,14 @@ from __future__ import annotations
 from tbmap.experiments.metrics import AMBIGUOUS, Accuracy, StepTruth, score, step_truth
 from tbmap.experiments.outputs import STEP_COLUMNS, write_run
 from tbmap.experiments.report import DEMO_SCENARIOS, format_table, run_demo, write_report
-from tbmap.experiments.runner import RunResult, StepRecord, run_scenario
+from tbmap.experiments.runner import (
+    RunResult,
+    StepRecord,
+    evidence_params,
+    extraction_cycles,
+    observe,
+    run_scenario,
+)
 
 __all__ = [
     "AMBIGUOUS",
@@ -18,7 +25,10 @@ __all__ = [
     "RunResult",
     "StepRecord",
     "StepTruth",
+    "evidence_params",
+    "extraction_cycles",
     "format_table",
+    "observe",
     "run_demo",
     "run_scenario",
     "score",

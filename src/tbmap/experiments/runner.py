@@ -35,7 +35,7 @@ from tbmap.experiments.metrics import Accuracy, StepTruth, score, step_truth
 from tbmap.fusion import complete_graph, disk_graph, fuse, fuse_two_step
 from tbmap.perception import Extraction, LocalMapParams, PerceptionParams, build_local_map, extract
 from tbmap.scan import Scan
-from tbmap.sim import MODES, Scenario, SimulationRun, run_simulation
+from tbmap.sim import MODES, EvidenceConfig, Scenario, SimulationRun, run_simulation
 from tbmap.topomap import (
     Place,
     PlaceComparison,
@@ -46,7 +46,14 @@ from tbmap.topomap import (
     pattern_type,
 )
 
-__all__ = ["RunResult", "StepRecord", "run_scenario"]
+__all__ = [
+    "RunResult",
+    "StepRecord",
+    "evidence_params",
+    "extraction_cycles",
+    "observe",
+    "run_scenario",
+]
 
 logger = logging.getLogger(__name__)
 
@@ -231,7 +238,7 @@ def _finite(value: float) -> float | None:
     return None if math.isnan(value) else value
 
 
-def _extraction_cycles(simulation: SimulationRun, period_s: float) -> list[int]:
+def extraction_cycles(simulation: SimulationRun, period_s: float = 1.0) -> list[int]:
     """Cycles at which the team extracts: every ``period_s`` and at the end of every turn."""
     times = simulation.time_s
     scanning = simulation.mode == _SCAN
@@ -248,12 +255,50 @@ def _extraction_cycles(simulation: SimulationRun, period_s: float) -> list[int]:
     return sorted(chosen)
 
 
-def _window(
-    scans: Sequence[Scan], times: Sequence[float], start_s: float, end_s: float
-) -> list[Scan]:
-    lo = bisect.bisect_left(times, start_s)
-    hi = bisect.bisect_right(times, end_s + 1e-9)
-    return list(scans[lo:hi])
+def observe(
+    scans: Sequence[Scan],
+    scan_times: Sequence[float],
+    end_s: float,
+    *,
+    local_map: LocalMapParams,
+    perception: PerceptionParams,
+) -> Extraction:
+    """Return what one robot extracts from its scans up to ``end_s``.
+
+    Parameters
+    ----------
+    scans : sequence of Scan
+        One robot's scans in time order; ``scan_times`` are their times, seconds.
+    end_s : float
+        The extraction's time: scans after it are not used.
+    local_map, perception
+        The local map's window and the extraction's thresholds.
+
+    Returns
+    -------
+    Extraction
+        Empty (no labels, quality 0) when no scan falls in the window.
+    """
+    lo = bisect.bisect_left(scan_times, end_s - local_map.max_window_s)
+    hi = bisect.bisect_right(scan_times, end_s + 1e-9)
+    window = list(scans[lo:hi])
+    if not window:
+        return Extraction.empty()
+    local = build_local_map(window, params=local_map)
+    return extract(local.points_m, params=perception)
+
+
+def evidence_params(evidence: EvidenceConfig) -> dict[str, Any]:
+    """Return the keyword arguments of :func:`tbmap.evidence.assign` a scenario sets."""
+    quality: Literal["auto"] | None = "auto" if evidence.zeta_from_quality else None
+    return {
+        "eta": evidence.eta,
+        "zeta": evidence.zeta,
+        "quality": quality,
+        "zeta_min": evidence.zeta_min,
+        "zeta_max": evidence.zeta_max,
+        "min_width_m": evidence.min_width_m,
+    }
 
 
 def _graph(scenario: Scenario, positions: np.ndarray) -> nx.Graph:
@@ -342,19 +387,10 @@ def run_scenario(
     count = scenario.robots.count
     scans = [simulation.scans_of(i) for i in range(count)]
     scan_times = [[s.time_s for s in robot_scans] for robot_scans in scans]
-    cycles = _extraction_cycles(simulation, period_s)
+    cycles = extraction_cycles(simulation, period_s)
     centroids = simulation.centroid_m[cycles]
     truth = step_truth(scenario.grid, centroids, reach_m=reach_m)
-    evidence = scenario.evidence
-    quality: Literal["auto"] | None = "auto" if evidence.zeta_from_quality else None
-    params: dict[str, Any] = {
-        "eta": evidence.eta,
-        "zeta": evidence.zeta,
-        "quality": quality,
-        "zeta_min": evidence.zeta_min,
-        "zeta_max": evidence.zeta_max,
-        "min_width_m": evidence.min_width_m,
-    }
+    params = evidence_params(scenario.evidence)
     fusion = scenario.fusion
     channel_rng = np.random.default_rng(np.random.SeedSequence(seed).spawn(count + 1)[-1])
     records: list[StepRecord] = []
@@ -363,12 +399,9 @@ def run_scenario(
         t = float(simulation.time_s[cycle]) + 0.2 - 1e-6  # the cycle's last sample
         extractions: list[Extraction] = []
         for i in range(count):
-            window = _window(scans[i], scan_times[i], t - local_map.max_window_s, t)
-            if not window:
-                extractions.append(Extraction.empty())
-                continue
-            local = build_local_map(window, params=local_map)
-            extractions.append(extract(local.points_m, params=perception))
+            extractions.append(
+                observe(scans[i], scan_times[i], t, local_map=local_map, perception=perception)
+            )
         oriented = [assign(e, frame="oriented", **params) for e in extractions]
         types = [assign(e, frame="type", **params) for e in extractions]
         positions = simulation.true_pose[cycle, 0, :, :2]
