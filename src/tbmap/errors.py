@@ -69,3 +69,7 @@ class PerceptionError(TbmapError, ValueError):
 
 class NetworkError(TbmapError, ValueError):
     """A communication graph that does not fit the team, or a fusion run set up wrongly."""
+
+
+class TeamKeyError(TbmapError, ValueError):
+    """No team key (neither ``--key-file`` nor ``TBMAP_TEAM_KEY``), or an unreadable one."""
