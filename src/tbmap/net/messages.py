@@ -260,6 +260,7 @@ class Verifier:
     staleness_s: float = 10.0
     rejected: Counter[str] = field(default_factory=Counter)
     frames: Mapping[int, tuple[frozenset[int], Frame]] = field(default_factory=_default_frames)
+    duplicate_of: BbaMessage | None = None
     _seen: dict[tuple[int, int], bytes] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
@@ -288,7 +289,11 @@ class Verifier:
             What arrived.
         now_s : float
             The receiver's current step time, seconds (for the staleness window).
+
+        After a ``duplicate`` rejection, :attr:`duplicate_of` is the (authentic) message
+        that came again, else None.
         """
+        self.duplicate_of = None
         if not isinstance(data, bytes | bytearray | memoryview) or len(data) <= MAC_BYTES:
             self._reject("malformed", "too short for a signed message")
             return None
@@ -326,6 +331,7 @@ class Verifier:
         if previous is not None:
             if previous == tag:
                 self._reject("duplicate", f"robot {message.robot} seq {message.seq} again")
+                self.duplicate_of = message
             else:
                 self._reject("repeat", f"robot {message.robot} reused seq {message.seq}")
             return None
