@@ -644,6 +644,158 @@ def _add_experiments_commands(sub: argparse._SubParsersAction[argparse.ArgumentP
 
 # --- network and logs (tbmap.net, tbmap.io) ---------------------------------------------
 
+# net
+
+
+def _cmd_robot(args: argparse.Namespace) -> int:
+    import dataclasses
+
+    from tbmap.experiments.runner import evidence_params
+    from tbmap.net.messages import load_team_key
+    from tbmap.net.robot import RobotStep, Timing, plan_robot, run_robot, write_robot_run
+    from tbmap.net.zenoh_transport import ZenohTransport
+    from tbmap.sim import load_scenario
+
+    key = load_team_key(args.key_file)
+    scenario = load_scenario(args.scenario)
+    if args.robots is not None and args.robots != scenario.robots.count:
+        scenario = scenario.with_robots(args.robots)
+    count = scenario.robots.count
+    if not 0 <= args.id < count:
+        msg = f"--id must be in 0..{count - 1} for a team of {count}, got {args.id}"
+        raise TbmapError(msg)
+    timing = Timing(
+        join_timeout_s=args.join_timeout,
+        step_timeout_s=args.step_timeout,
+        absent_wait_s=args.absent_wait,
+        pace_s=args.pace,
+    )
+    steps = plan_robot(scenario, args.id, seed=args.seed, noise=not args.no_noise)
+    transport = ZenohTransport(
+        team=args.team, robot=args.id, listen=args.listen, connect=args.connect
+    )
+
+    def on_step(step: RobotStep) -> None:
+        missing = " ".join(map(str, step.missing)) or "-"
+        print(
+            f"step {step.planned.index} joint {step.estimate_joint} "
+            f"two-step {step.estimate_two_step} missing {missing}",
+            flush=True,
+        )
+
+    try:
+        run = run_robot(
+            steps,
+            transport=transport,
+            key=key,
+            team=args.team,
+            robot=args.id,
+            count=count,
+            evidence=evidence_params(scenario.evidence),
+            timing=timing,
+            on_step=on_step,
+        )
+    finally:
+        transport.close()
+    run = dataclasses.replace(
+        run,
+        extra={"scenario": scenario.name, "seed": args.seed, "noise": not args.no_noise},
+    )
+    paths = write_robot_run(run, args.out, scenario=scenario)
+    print(f"rejected: {dict(run.rejected)}; wrote {paths['steps']} and {paths['summary']}")
+    return 0
+
+
+def _cmd_team(args: argparse.Namespace) -> int:
+    import os
+
+    from tbmap.net.messages import KEY_ENV, load_team_key
+    from tbmap.net.team import run_team
+
+    key = load_team_key(args.key_file) if args.key_file or os.environ.get(KEY_ENV) else None
+    summary = run_team(
+        args.scenario,
+        robots=args.robots,
+        out_dir=args.out,
+        key=key,
+        seed=args.seed,
+        noise=not args.no_noise,
+        timeout_s=args.timeout,
+        extra_args=["--step-timeout", str(args.step_timeout)],
+    )
+    print(
+        f"{summary['finished']}/{summary['robots']} robots finished; estimates agree: "
+        f"{summary['estimates_agree']}; steps with a teammate missing: "
+        f"{summary['steps_with_missing']}; rejected: {summary['rejected']}"
+    )
+    print(f"wrote {Path(args.out) / 'summary.json'}")
+    return 0
+
+
+def _non_negative_float(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        value = -1.0
+    if not value >= 0.0 or value == float("inf"):
+        msg = f"expected a non-negative number, got {text!r}"
+        raise argparse.ArgumentTypeError(msg)
+    return value
+
+
+def _add_net_commands(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    robot = sub.add_parser("robot", help="run one robot of a team as its own process, over Zenoh")
+    robot.add_argument("--team", required=True, help="team name (the Zenoh key tbmap/TEAM/...)")
+    robot.add_argument("--id", type=int, required=True, help="this robot's id, from 0")
+    robot.add_argument("--scenario", required=True, metavar="FILE", help="scenario TOML")
+    robot.add_argument("--robots", type=_positive_int, help="team size (default: the scenario's)")
+    robot.add_argument("--seed", type=int, default=0, help="the team's shared seed (0)")
+    robot.add_argument("--no-noise", action="store_true", help="exact sensors")
+    robot.add_argument(
+        "--listen", action="append", default=[], metavar="ENDPOINT", help="e.g. tcp/0.0.0.0:7447"
+    )
+    robot.add_argument(
+        "--connect",
+        nargs="+",
+        action="extend",
+        default=[],
+        metavar="ENDPOINT",
+        help="teammates' endpoints",
+    )
+    robot.add_argument("--out", required=True, help="directory for steps.csv and summary.json")
+    robot.add_argument("--key-file", help="the team key (default: $TBMAP_TEAM_KEY)")
+    robot.add_argument(
+        "--join-timeout", type=_non_negative_float, default=30.0, help="first step's wait (30 s)"
+    )
+    robot.add_argument(
+        "--step-timeout", type=_non_negative_float, default=2.0, help="wait per step (2 s)"
+    )
+    robot.add_argument(
+        "--absent-wait",
+        type=_non_negative_float,
+        default=0.05,
+        help="wait for a teammate missing at the previous step (0.05 s)",
+    )
+    robot.add_argument(
+        "--pace", type=_non_negative_float, default=0.0, help="least seconds per step (0)"
+    )
+    robot.set_defaults(handler=_cmd_robot)
+    team = sub.add_parser("team", help="run N robot processes on loopback and gather them")
+    team.add_argument("scenario", metavar="SCENARIO.toml")
+    team.add_argument("--robots", type=_positive_int, default=2, help="team size (2)")
+    team.add_argument("--transport", choices=["zenoh"], default="zenoh")
+    team.add_argument("--out", required=True, help="output directory")
+    team.add_argument("--seed", type=int, default=0)
+    team.add_argument("--no-noise", action="store_true")
+    team.add_argument("--key-file", help="the team key (default: $TBMAP_TEAM_KEY, else random)")
+    team.add_argument(
+        "--timeout", type=_positive_float, default=300.0, help="wall-time budget (300 s)"
+    )
+    team.add_argument(
+        "--step-timeout", type=_non_negative_float, default=2.0, help="robots' wait per step"
+    )
+    team.set_defaults(handler=_cmd_team)
+
 
 # --- the parser --------------------------------------------------------------------------
 
@@ -671,6 +823,7 @@ def build_parser() -> argparse.ArgumentParser:
     # experiments
     _add_experiments_commands(sub)
     # network and logs
+    _add_net_commands(sub)
     return parser
 
 

@@ -231,6 +231,9 @@ class Timing:
         Period of resending this step's messages while waiting.
     linger_s : float
         After the last step, how long to keep answering slower teammates.
+    pace_s : float
+        Least wall time between the starts of two steps (0: as fast as the team can; a
+        robot deciding in real time paces at its extraction period).
     """
 
     join_timeout_s: float = 30.0
@@ -238,6 +241,7 @@ class Timing:
     absent_wait_s: float = 0.05
     resend_s: float = 0.05
     linger_s: float = 0.5
+    pace_s: float = 0.0
 
     def __post_init__(self) -> None:
         for name in self.__slots__:
@@ -537,7 +541,13 @@ def run_robot(
     started = clock()
     results: list[RobotStep] = []
     present = {r for r in range(count) if r != robot}
+    next_start = clock()
     for i, step in enumerate(steps):
+        while (now := clock()) < next_start:  # keep answering teammates while pacing
+            data = transport.receive(next_start - now)
+            if data is not None:
+                loop.handle(data)
+        next_start = clock() + timing.pace_s
         result = loop.step(step, present, first=i == 0)
         results.append(result)
         if result.missing:
