@@ -314,6 +314,7 @@ class RobotRun:
     rejected: Mapping[str, int]
     late: int
     elapsed_s: float
+    steady_s: float = math.nan
     extra: Mapping[str, Any] = field(default_factory=dict)
 
     def summary(self) -> dict[str, Any]:
@@ -342,6 +343,7 @@ class RobotRun:
                 if steps
                 else None,
                 "elapsed_s": round(self.elapsed_s, 3),
+                "steady_s": None if math.isnan(self.steady_s) else round(self.steady_s, 4),
             }
         )
         return result
@@ -526,6 +528,8 @@ def run_robot(
     Returns
     -------
     RobotRun
+        Its ``steady_s`` is the wall time from the end of the first step (when the team
+        has joined) to the end of the last.
     """
     timing = timing or Timing()
     verifier = Verifier(key=key, team=team, count=count, staleness_s=staleness_s)
@@ -541,7 +545,7 @@ def run_robot(
     started = clock()
     results: list[RobotStep] = []
     present = {r for r in range(count) if r != robot}
-    next_start = clock()
+    next_start = joined = clock()
     for i, step in enumerate(steps):
         while (now := clock()) < next_start:  # keep answering teammates while pacing
             data = transport.receive(next_start - now)
@@ -555,6 +559,9 @@ def run_robot(
         present = {r for r in range(count) if r != robot and r not in result.missing}
         if on_step is not None:
             on_step(result)
+        if i == 0:
+            joined = clock()
+    steady_s = clock() - joined if len(results) > 1 else math.nan
     loop.linger()
     if verifier.rejected:
         logger.info("rejected messages: %s", dict(verifier.rejected))
@@ -566,6 +573,7 @@ def run_robot(
         rejected=dict(verifier.rejected),
         late=loop.late,
         elapsed_s=clock() - started,
+        steady_s=steady_s,
     )
 
 

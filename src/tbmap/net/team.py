@@ -163,6 +163,7 @@ def team_summary(out_dirs: Sequence[Path], exit_codes: Sequence[int | None]) -> 
         "accuracy_two_step": [None if r is None else r.get("accuracy_two_step") for r in robots],
         "bytes_per_step": [None if r is None else r["bytes_per_step"] for r in robots],
         "latency_s_median": [None if r is None else r["latency_s_median"] for r in robots],
+        "steady_s": [None if r is None else r.get("steady_s") for r in robots],
         "rejected": dict(sorted(rejected.items())),
     }
 
