@@ -694,6 +694,7 @@ def _cmd_robot(args: argparse.Namespace) -> int:
             evidence=evidence_params(scenario.evidence),
             timing=timing,
             on_step=on_step,
+            resume=args.resume,
         )
     finally:
         transport.close()
@@ -778,6 +779,11 @@ def _add_net_commands(sub: argparse._SubParsersAction[argparse.ArgumentParser]) 
     )
     robot.add_argument(
         "--pace", type=_non_negative_float, default=0.0, help="least seconds per step (0)"
+    )
+    robot.add_argument(
+        "--resume",
+        action="store_true",
+        help="a restarted robot: join the team at the step it is on",
     )
     robot.set_defaults(handler=_cmd_robot)
     team = sub.add_parser("team", help="run N robot processes on loopback and gather them")

@@ -9,6 +9,8 @@ from __future__ import annotations
 import csv
 import functools
 import json
+import os
+import subprocess
 import threading
 import time
 from pathlib import Path
@@ -227,3 +229,57 @@ def test_the_robot_command_needs_a_key(
     )
     assert code == 2
     assert "no team key" in capsys.readouterr().err
+
+
+def test_a_restarted_robot_rejoins_and_its_teammate_uses_it_again(tmp_path: Path) -> None:
+    team = launch_team(
+        SCENARIO,
+        robots=2,
+        out_dir=tmp_path,
+        key=KEY,
+        seed=SEED,
+        # Robot 1 stays down longer than the step timeout: robot 0 goes on without it.
+        extra_args=["--pace", "0.1", "--step-timeout", "1.0", "--join-timeout", "60"],
+    )
+    restarted: subprocess.Popen[bytes] | None = None
+    again = tmp_path / "robot-1-again"
+    try:
+        victim = team.processes[1]
+        log = team.out_dirs[1] / "log.txt"
+        deadline = time.monotonic() + BUDGET_S
+        while "step 10 " not in log.read_text(errors="replace"):
+            assert victim.poll() is None, log.read_text(errors="replace")
+            assert time.monotonic() < deadline, "robot 1 never reached step 10"
+            time.sleep(0.02)
+        victim.kill()
+        victim.wait(timeout=10.0)
+        time.sleep(1.5)
+        command = [str(a) for a in victim.args]  # type: ignore[union-attr]
+        command[command.index("--out") + 1] = str(again)
+        env = {**os.environ, "TBMAP_TEAM_KEY": KEY.decode()}
+        again.mkdir()
+        with (again / "log.txt").open("wb") as out:
+            restarted = subprocess.Popen(
+                [*command, "--resume"], stdout=out, stderr=subprocess.STDOUT, env=env
+            )
+        assert team.processes[0].wait(timeout=max(deadline - time.monotonic(), 0.1)) == 0
+        assert restarted.wait(timeout=max(deadline - time.monotonic(), 0.1)) == 0
+    finally:
+        if restarted is not None and restarted.poll() is None:
+            restarted.kill()
+            restarted.wait(timeout=10.0)
+        team.kill()
+    missing = estimates(team.out_dirs[0] / "steps.csv")["missing"]
+    assert len(missing) == len(reference().records)
+    assert set(missing) <= {"", "1"}
+    assert all(m == "" for m in missing[:10])
+    gone = [i for i, m in enumerate(missing) if m == "1"]
+    assert gone, "robot 1 was never missed"
+    assert gone == list(range(gone[0], gone[-1] + 1))  # one outage
+    assert gone[-1] < len(missing) - 1  # used again until the end
+    assert missing[-1] == ""
+    back = estimates(again / "steps.csv")
+    assert 0 < len(back["missing"]) < len(missing)
+    expected = reference_estimates()
+    start = len(missing) - len(back["missing"])
+    assert back["joint_estimate"][-5:] == expected["joint_estimate"][start:][-5:]

@@ -500,6 +500,7 @@ def run_robot(
     staleness_s: float = 10.0,
     clock: Callable[[], float] = time.monotonic,
     on_step: Callable[[RobotStep], None] | None = None,
+    resume: bool = False,
 ) -> RobotRun:
     """Run one robot's steps over ``transport`` and return what it decided.
 
@@ -524,6 +525,10 @@ def run_robot(
         Messages older than this (step time, seconds) are rejected.
     on_step : callable, optional
         Called with every step's result as soon as it is decided.
+    resume : bool
+        A robot restarted while its team runs: first listen (up to the join timeout) for
+        the teammates' messages, then start one step after the latest they are on; the
+        steps before it are not run.
 
     Returns
     -------
@@ -545,6 +550,8 @@ def run_robot(
     started = clock()
     results: list[RobotStep] = []
     present = {r for r in range(count) if r != robot}
+    if resume:
+        steps = _resume_from(loop, steps, timing, clock)
     next_start = joined = clock()
     for i, step in enumerate(steps):
         while (now := clock()) < next_start:  # keep answering teammates while pacing
@@ -552,7 +559,7 @@ def run_robot(
             if data is not None:
                 loop.handle(data)
         next_start = clock() + timing.pace_s
-        result = loop.step(step, present, first=i == 0)
+        result = loop.step(step, present, first=i == 0 and not resume)
         results.append(result)
         if result.missing:
             logger.info("step %d: robots %s missing", step.index, list(result.missing))
@@ -575,6 +582,27 @@ def run_robot(
         elapsed_s=clock() - started,
         steady_s=steady_s,
     )
+
+
+def _resume_from(
+    loop: _Loop, steps: Sequence[PlannedStep], timing: Timing, clock: Callable[[], float]
+) -> Sequence[PlannedStep]:
+    end = clock() + timing.join_timeout_s
+    heard_until: float | None = None
+    while (now := clock()) < (end if heard_until is None else heard_until):
+        data = loop.transport.receive((end if heard_until is None else heard_until) - now)
+        if data is not None:
+            loop.handle(data)
+            if loop.inbox and heard_until is None:
+                # The teammates publish every step: a few resend periods hear them all.
+                heard_until = clock() + 4 * timing.resend_s
+    if not loop.inbox:
+        return steps
+    # One step ahead of the latest heard: this robot's messages of that step are there
+    # before its teammates reach it, so they count it present again.
+    latest = max(step for step, _ in loop.inbox) + 1
+    logger.info("resuming at step %d", latest)
+    return [s for s in steps if s.index >= latest]
 
 
 def write_robot_run(
