@@ -115,3 +115,15 @@ def test_user_mistakes_give_one_line_and_exit_2(
     err = capsys.readouterr().err
     assert message in err
     assert "Traceback" not in err
+
+
+def test_scenario_defaults_agree_with_the_evidence_defaults() -> None:
+    from tbmap import evidence
+    from tbmap.sim import EvidenceConfig
+
+    config = EvidenceConfig()
+    assert (config.eta, config.zeta) == (evidence.DEFAULT_ETA, evidence.DEFAULT_ZETA)
+    assert (config.zeta_min, config.zeta_max) == (
+        evidence.DEFAULT_ZETA_MIN,
+        evidence.DEFAULT_ZETA_MAX,
+    )

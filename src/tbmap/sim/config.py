@@ -244,7 +244,8 @@ class EvidenceConfig:
     zeta_from_quality : bool
         Set zeta from the extraction's quality instead (False).
     zeta_min, zeta_max : float
-        zeta = zeta_min + (zeta_max - zeta_min) * (1 - quality) (0.05 and 0.3).
+        zeta = zeta_min + (zeta_max - zeta_min) * (1 - quality) (0.02 and 0.2, as
+        :mod:`tbmap.evidence`).
     min_width_m : float
         Two opposite walls pair only when at least this far apart (0.6 m).
     """
@@ -252,8 +253,8 @@ class EvidenceConfig:
     eta: float = 0.6
     zeta: float = 0.1
     zeta_from_quality: bool = False
-    zeta_min: float = 0.05
-    zeta_max: float = 0.3
+    zeta_min: float = 0.02
+    zeta_max: float = 0.2
     min_width_m: float = 0.6
 
     def __post_init__(self) -> None:
