@@ -32,7 +32,7 @@ from tbmap.evidence import (
     two_step_decision,
 )
 from tbmap.experiments.metrics import Accuracy, StepTruth, score, step_truth
-from tbmap.fusion import complete_graph, disk_graph, fuse, fuse_two_step
+from tbmap.fusion import communication_graph, fuse, fuse_two_step
 from tbmap.perception import Extraction, LocalMapParams, PerceptionParams, build_local_map, extract
 from tbmap.scan import Scan
 from tbmap.sim import MODES, EvidenceConfig, Scenario, SimulationRun, run_simulation
@@ -301,14 +301,6 @@ def evidence_params(evidence: EvidenceConfig) -> dict[str, Any]:
     }
 
 
-def _graph(scenario: Scenario, positions: np.ndarray) -> nx.Graph:
-    fusion = scenario.fusion
-    count = scenario.robots.count
-    if fusion.graph == "disk" and fusion.range_m is not None:
-        return disk_graph(positions, range_m=fusion.range_m)
-    return complete_graph(count)
-
-
 def run_scenario(
     scenario: Scenario,
     *,
@@ -405,7 +397,9 @@ def run_scenario(
         oriented = [assign(e, frame="oriented", **params) for e in extractions]
         types = [assign(e, frame="type", **params) for e in extractions]
         positions = simulation.true_pose[cycle, 0, :, :2]
-        graph = _graph(scenario, positions)
+        graph = communication_graph(
+            fusion.graph, count=count, positions_m=positions, range_m=fusion.range_m
+        )
         tick = time.perf_counter()
         joint = two = None
         agree_joint = agree_two = True

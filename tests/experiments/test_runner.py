@@ -1,0 +1,56 @@
+"""The runner's own choices: extraction times, the channel from the scenario, team sizes."""
+
+from __future__ import annotations
+
+import dataclasses
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from tbmap.errors import TbmapError
+from tbmap.experiments import extraction_cycles, run_scenario
+from tbmap.sim import FusionConfig, load_scenario, run_simulation
+
+SCENARIO = Path(__file__).resolve().parents[2] / "scenarios" / "paper-3-l-turn.toml"
+
+
+def test_extractions_every_period_and_at_the_end_of_every_turn() -> None:
+    scenario = load_scenario(SCENARIO)
+    simulation = run_simulation(scenario, seed=0, noise=False)
+    cycles = extraction_cycles(simulation, 1.0)
+    gaps = np.diff(simulation.time_s[cycles])
+    assert gaps.min() > 0.0
+    assert gaps.max() <= 1.0 + 1e-9  # never more than a period between extractions
+    for _, stop in simulation.turns():  # the last cycle of each turn is an extraction
+        assert simulation.cycle_at(stop - 1e-6) in cycles
+
+
+def test_a_team_out_of_radio_range_decides_alone() -> None:
+    scenario = load_scenario(SCENARIO)
+    apart = dataclasses.replace(scenario, fusion=FusionConfig(graph="disk", range_m=0.1))
+    together = run_scenario(scenario, seed=2, decision="joint")
+    alone = run_scenario(apart, seed=2, decision="joint")
+    assert all(r.agree_joint for r in together.records)
+    assert not all(r.agree_joint for r in alone.records)
+    assert sum(r.bytes_joint for r in alone.records) < sum(r.bytes_joint for r in together.records)
+
+
+def test_single_robot_baseline_sends_nothing() -> None:
+    result = run_scenario(load_scenario(SCENARIO), robots=1, seed=0, decision="joint")
+    assert result.robots == 1
+    assert all(len(r.labels) == 1 and r.bytes_joint == 0 for r in result.records)
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "match"),
+    [
+        ({"robots": 0}, "robots"),
+        ({"decision": "vote"}, "decision"),
+        ({"decision": "joint", "map_from": "two-step"}, "map_from"),
+        ({"period_s": 0.0}, "period_s"),
+    ],
+)
+def test_bad_arguments_raise(kwargs: dict[str, object], match: str) -> None:
+    with pytest.raises(TbmapError, match=match):
+        run_scenario(load_scenario(SCENARIO), **kwargs)  # type: ignore[arg-type]
