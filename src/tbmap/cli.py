@@ -642,6 +642,102 @@ def _add_experiments_commands(sub: argparse._SubParsersAction[argparse.ArgumentP
     demo.set_defaults(handler=_cmd_demo)
 
 
+def _cmd_sweep(args: argparse.Namespace) -> int:
+    from tqdm import tqdm
+
+    from tbmap.experiments.sweep import (
+        expand_grid,
+        format_summary,
+        parse_parameter,
+        run_sweep,
+        summarise,
+        write_sweep,
+    )
+    from tbmap.sim import load_scenario
+
+    parameters = [parse_parameter(text) for text in args.param]
+    scenarios = [load_scenario(path) for path in args.scenarios]
+    tasks = expand_grid(
+        scenarios,
+        robots=args.robots,
+        seeds=args.seeds,
+        parameters=parameters,
+        noise=not args.no_noise,
+        strategy=args.strategy,
+        period_s=args.period,
+    )
+    bar = tqdm(total=len(tasks), desc="sweep", unit="run", disable=None)
+
+    def update(done: int, total: int) -> None:
+        bar.update(done - bar.n)
+
+    try:
+        result = run_sweep(tasks, jobs=args.jobs, cluster=args.cluster, progress=update)
+    finally:
+        bar.close()
+    paths = write_sweep(result, args.out, plots=not args.no_plots)
+    print(format_summary(summarise(result)))
+    where = f"on {args.cluster}" if args.cluster else f"with {result.jobs} process(es)"
+    print(f"{len(tasks)} runs {where} in {result.wall_s:.1f} s")
+    print(f"wrote {len(paths)} files to {args.out} (results.csv, summary.md, plots/)")
+    return 0
+
+
+def _add_sweep_command(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    sweep = sub.add_parser(
+        "sweep",
+        help="Monte-Carlo over scenarios x team sizes x parameter values x seeds",
+        description="Run every cell of the grid scenarios x team sizes x parameter values "
+        "x seeds (0..S-1), in parallel; write results.csv (one row per run, the same "
+        "whatever the number of jobs), timings.csv, summary.md (mean and 95%% Student "
+        "t-interval per cell) and plots/ (accuracy against team size and each parameter).",
+    )
+    sweep.add_argument("scenarios", nargs="+", metavar="SCENARIO.toml")
+    sweep.add_argument(
+        "--robots",
+        type=_team_sizes,
+        metavar="N,N,...",
+        help="team sizes (default: each scenario's own)",
+    )
+    sweep.add_argument(
+        "--seeds", type=_positive_int, default=20, metavar="S", help="seeds 0..S-1 per cell (20)"
+    )
+    sweep.add_argument(
+        "--param",
+        action="append",
+        default=[],
+        metavar="TABLE.KEY=V1,V2,...",
+        help="sweep a field of the [robots], [sensor], [evidence] or [fusion] table "
+        "(repeatable), e.g. evidence.zeta=0,0.05,0.1; sensor.noise=K multiplies every "
+        "noise term of the sensor (range sigma terms, outlier probability, compass "
+        "sigma) by K: 0 is noise-free, 1 the scenario's own",
+    )
+    sweep.add_argument("--no-noise", action="store_true", help="exact sensors, compass, odometry")
+    sweep.add_argument(
+        "--strategy",
+        choices=["broadcast", "flooding", "consensus"],
+        help="fusion strategy (default: the scenario's, else broadcast)",
+    )
+    sweep.add_argument(
+        "--period",
+        type=_positive_float,
+        default=1.0,
+        metavar="S",
+        help="extraction period, seconds (1)",
+    )
+    sweep.add_argument(
+        "--jobs", type=_positive_int, metavar="N", help="worker processes (default: all cores)"
+    )
+    sweep.add_argument(
+        "--cluster",
+        metavar="ADDRESS",
+        help="run on a Dask distributed scheduler (tcp://host:port; extra 'cluster')",
+    )
+    sweep.add_argument("--no-plots", action="store_true", help="skip plots/")
+    sweep.add_argument("--out", required=True, metavar="DIR")
+    sweep.set_defaults(handler=_cmd_sweep)
+
+
 # --- network and logs (tbmap.net, tbmap.io) ---------------------------------------------
 
 
@@ -670,6 +766,7 @@ def build_parser() -> argparse.ArgumentParser:
     # fusion
     # experiments
     _add_experiments_commands(sub)
+    _add_sweep_command(sub)
     # network and logs
     return parser
 

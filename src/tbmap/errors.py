@@ -69,3 +69,7 @@ class PerceptionError(TbmapError, ValueError):
 
 class NetworkError(TbmapError, ValueError):
     """A communication graph that does not fit the team, or a fusion run set up wrongly."""
+
+
+class SweepError(TbmapError, ValueError):
+    """A Monte-Carlo sweep set up wrongly: a bad ``--param``, team size, seed count or cluster."""

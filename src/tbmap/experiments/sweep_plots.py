@@ -1,0 +1,151 @@
+"""Pictures of a sweep: accuracy against team size and against each swept parameter.
+
+One figure per scenario and axis, three panels (type, joint, two-step accuracy), every
+point the mean over seeds with its 95% Student t-interval as an error bar. Drawn on
+:class:`matplotlib.figure.Figure` objects (no pyplot state) and saved as PNG.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+from matplotlib.figure import Figure
+
+from tbmap.experiments.sweep import Interval, SweepResult, mean_interval
+
+__all__ = ["ACCURACIES", "draw_sweep"]
+
+ACCURACIES = (
+    ("accuracy_type", "type (step 1)"),
+    ("accuracy_oriented", "oriented, joint"),
+    ("accuracy_two_step", "oriented, two-step"),
+)
+
+
+def _slug(text: str) -> str:
+    return re.sub(r"[^A-Za-z0-9_.-]+", "-", text).strip("-") or "x"
+
+
+def _numeric(texts: Sequence[str]) -> list[float] | None:
+    values = []
+    for text in texts:
+        try:
+            value = float(text)
+        except ValueError:
+            return None
+        if not math.isfinite(value):
+            return None
+        values.append(value)
+    return values
+
+
+def _series(
+    rows: Sequence[dict[str, Any]], metric: str, x_key: str, x_texts: Sequence[str]
+) -> list[Interval]:
+    return [
+        mean_interval([r.get(metric) for r in rows if str(r[x_key]) == text], bounds=(0.0, 1.0))
+        for text in x_texts
+    ]
+
+
+def _panel(
+    figure: Figure,
+    rows: Sequence[dict[str, Any]],
+    *,
+    x_key: str,
+    x_texts: Sequence[str],
+    line_key: str | None,
+    line_texts: Sequence[str],
+    x_label: str,
+    title: str,
+) -> None:
+    axes = figure.subplots(1, len(ACCURACIES), sharey=True, squeeze=False)[0]
+    numeric = _numeric(x_texts)
+    positions = numeric if numeric is not None else [float(i) for i in range(len(x_texts))]
+    lines = line_texts if line_key is not None else [""]
+    width = (max(positions) - min(positions)) if len(positions) > 1 else 1.0
+    for ax, (metric, name) in zip(axes, ACCURACIES, strict=True):
+        for k, line in enumerate(lines):
+            subset = [r for r in rows if line_key is None or str(r[line_key]) == line]
+            stats = _series(subset, metric, x_key, x_texts)
+            # a small offset per line keeps the error bars apart
+            shift = (k - (len(lines) - 1) / 2) * 0.015 * width
+            xs = [p + shift for p in positions]
+            means = [s.mean for s in stats]
+            below = [0.0 if math.isnan(s.low) else s.mean - s.low for s in stats]
+            above = [0.0 if math.isnan(s.high) else s.high - s.mean for s in stats]
+            label = f"{line_key} = {line}" if line_key is not None else None
+            ax.errorbar(xs, means, yerr=[below, above], marker="o", capsize=3, label=label)
+        ax.set_title(name)
+        ax.set_xlabel(x_label)
+        ax.set_ylim(-0.02, 1.02)
+        ax.grid(alpha=0.3)
+        if numeric is None or len(x_texts) <= 8:
+            ax.set_xticks(positions)
+            ax.set_xticklabels(list(x_texts))
+    axes[0].set_ylabel("accuracy over scored steps")
+    if line_key is not None and len(lines) > 1:
+        axes[-1].legend(fontsize="small", loc="lower right")
+    figure.suptitle(title)
+
+
+def draw_sweep(result: SweepResult, out_dir: str | Path) -> dict[str, Path]:
+    """Draw every scenario's accuracy against team size and against each swept parameter.
+
+    Figures against team size draw one line per combination of the swept parameters;
+    figures against a parameter draw one line per team size, pooling the seeds (and the
+    values of any other swept parameter). Error bars: 95% Student t-intervals.
+
+    Returns
+    -------
+    dict of str to Path
+        ``"<scenario>-robots"`` and ``"<scenario>-<table.key>"`` to the PNG files.
+    """
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    paths: dict[str, Path] = {}
+    names = result.parameters
+    scenarios = list(dict.fromkeys(t.scenario.name for t in result.tasks))
+    for scenario in scenarios:
+        rows = [dict(r) for r in result.rows if r["scenario"] == scenario]
+        combo_key = "settings"
+        for row in rows:
+            row[combo_key] = ", ".join(f"{n}={row[n]}" for n in names)
+        teams = [str(n) for n in sorted({int(r["robots"]) for r in rows})]
+        combos = list(dict.fromkeys(str(r[combo_key]) for r in rows))
+        figure = Figure(figsize=(12, 4))
+        _panel(
+            figure,
+            rows,
+            x_key="robots",
+            x_texts=teams,
+            line_key=combo_key if names else None,
+            line_texts=combos,
+            x_label="team size (robots)",
+            title=f"{scenario}: accuracy against team size (mean, 95% t-interval)",
+        )
+        key = f"{scenario}-robots"
+        paths[key] = out / f"{_slug(key)}.png"
+        figure.savefig(paths[key], dpi=100, bbox_inches="tight")
+        for name in names:
+            values = list(dict.fromkeys(str(r[name]) for r in rows))
+            pooled = " (other parameters pooled)" if len(names) > 1 else ""
+            figure = Figure(figsize=(12, 4))
+            _panel(
+                figure,
+                rows,
+                x_key=name,
+                x_texts=values,
+                line_key="robots",
+                line_texts=teams,
+                x_label=name,
+                title=f"{scenario}: accuracy against {name}{pooled}",
+            )
+            key = f"{scenario}-{name}"
+            paths[key] = out / f"{_slug(key)}.png"
+            figure.savefig(paths[key], dpi=100, bbox_inches="tight")
+    return paths
