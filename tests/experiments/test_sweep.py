@@ -14,7 +14,9 @@ from tbmap.errors import ScenarioError, SweepError, TbmapError
 from tbmap.experiments.sweep import (
     NOISE_TERMS,
     apply_settings,
+    difference_interval,
     expand_grid,
+    format_gains,
     mean_interval,
     parse_parameter,
     run_sweep,
@@ -252,6 +254,16 @@ def test_mean_interval_known_numbers() -> None:
     assert ninety.high - ninety.low < iv.high - iv.low
 
 
+def test_difference_interval_known_numbers() -> None:
+    # equal variances and sizes: Welch's df is 2n - 2 = 8, t(0.975, 8) = 2.306004135
+    iv = difference_interval([2.0, 3.0, 4.0, 5.0, 6.0], [1.0, 2.0, 3.0, 4.0, 5.0])
+    assert_allclose([iv.mean, iv.low, iv.high], [1.0, 1.0 - 2.306004135, 1.0 + 2.306004135])
+    constant = difference_interval([1.0, 1.0], [0.25, 0.25, None])
+    assert (constant.n, constant.mean, constant.low, constant.high) == (2, 0.75, 0.75, 0.75)
+    assert math.isnan(difference_interval([1.0], [0.5, 0.6]).low)
+    assert difference_interval([], [0.5]).n == 0
+
+
 def test_mean_interval_without_enough_values() -> None:
     one = mean_interval([0.7])
     assert one.n == 1
@@ -308,6 +320,10 @@ def test_results_do_not_depend_on_the_number_of_jobs(l_turn: Scenario, tmp_path:
     timings = _read(tmp_path / "one" / "timings.csv")
     assert len(timings) == 4
     assert all(float(t["total_s"]) > 0 for t in timings)
+    gains = format_gains(serial).splitlines()
+    assert len(gains) == 3
+    assert gains[0] == "| scenario | robots | evidence.zeta | accuracy_oriented: team - 1 robot |"
+    assert gains[2].startswith("| paper-3-l-turn | 2 | 0.05 | ")
     cells = summarise(serial)
     assert [(c.robots, c.runs) for c in cells] == [(1, 2), (2, 2)]
     joint = cells[1].metrics["accuracy_oriented"]

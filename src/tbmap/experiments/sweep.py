@@ -46,7 +46,9 @@ __all__ = [
     "SweepTask",
     "apply_settings",
     "default_jobs",
+    "difference_interval",
     "expand_grid",
+    "format_gains",
     "format_summary",
     "mean_interval",
     "parse_parameter",
@@ -730,6 +732,43 @@ def mean_interval(
     return Interval(n, mean, low, high)
 
 
+def difference_interval(
+    values: Iterable[float | None],
+    baseline: Iterable[float | None],
+    *,
+    level: float = 0.95,
+) -> Interval:
+    """Return the difference of two sample means and its Welch t confidence interval.
+
+    ``d = mean(values) - mean(baseline)``, ``se = sqrt(s1^2 / n1 + s2^2 / n2)``, with the
+    Welch-Satterthwaite degrees of freedom; ``n`` of the result is ``min(n1, n2)``. When
+    both samples are constant the interval is ``[d, d]``; NaN when a sample has fewer
+    than 2 values.
+
+    Examples
+    --------
+    >>> iv = difference_interval([0.9, 0.95, 1.0], [0.5, 0.6, 0.7])
+    >>> round(iv.mean, 6), round(iv.low, 3), round(iv.high, 3)
+    (0.35, 0.142, 0.558)
+    """
+    a = [float(v) for v in values if v is not None and not math.isnan(float(v))]
+    b = [float(v) for v in baseline if v is not None and not math.isnan(float(v))]
+    n = min(len(a), len(b))
+    if n == 0:
+        return Interval(0, math.nan, math.nan, math.nan)
+    mean_a, mean_b = math.fsum(a) / len(a), math.fsum(b) / len(b)
+    diff = mean_a - mean_b
+    if n < 2:
+        return Interval(n, diff, math.nan, math.nan)
+    va = math.fsum((v - mean_a) ** 2 for v in a) / (len(a) - 1) / len(a)
+    vb = math.fsum((v - mean_b) ** 2 for v in b) / (len(b) - 1) / len(b)
+    if va + vb == 0.0:
+        return Interval(n, diff, diff, diff)
+    df = (va + vb) ** 2 / (va**2 / (len(a) - 1) + vb**2 / (len(b) - 1))
+    half = t_quantile(1.0 - (1.0 - level) / 2.0, df) * math.sqrt(va + vb)
+    return Interval(n, diff, diff - half, diff + half)
+
+
 @dataclass(frozen=True, slots=True)
 class CellSummary:
     """Mean and 95% interval of every metric over the seeds of one grid cell.
@@ -846,6 +885,45 @@ def _summary_markdown(result: SweepResult, summaries: Sequence[CellSummary]) -> 
         format_summary(summaries),
         "",
     ]
+    gains = format_gains(result)
+    if gains:
+        lines += [
+            "## Team against a single robot",
+            "",
+            "Difference of the mean accuracy of each team size and of one robot in the same "
+            "scenario and settings, with its 95% Welch t-interval.",
+            "",
+            gains,
+            "",
+        ]
+    return "\n".join(lines)
+
+
+def format_gains(result: SweepResult, *, metric: str = "accuracy_oriented") -> str:
+    """Return a Markdown table of each team's gain in ``metric`` over one robot.
+
+    One row per scenario, settings and team size above one; empty when the sweep ran no
+    single robot.
+    """
+    groups: dict[tuple[Any, ...], dict[int, list[Any]]] = {}
+    names: dict[tuple[Any, ...], str] = {}
+    for task, row in zip(result.tasks, result.rows, strict=True):
+        key = (task.scenario_index, task.settings)
+        groups.setdefault(key, {}).setdefault(task.robots, []).append(row.get(metric))
+        names[key] = task.scenario.name
+    rows = []
+    for key, teams in groups.items():
+        if 1 not in teams:
+            continue
+        for team in sorted(t for t in teams if t > 1):
+            gain = difference_interval(teams[team], teams[1])
+            settings = [text for _, text in key[1]]
+            rows.append([names[key], str(team), *settings, gain.format()])
+    if not rows:
+        return ""
+    header = ["scenario", "robots", *result.parameters, f"{metric}: team - 1 robot"]
+    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    lines += ["| " + " | ".join(row) + " |" for row in rows]
     return "\n".join(lines)
 
 
