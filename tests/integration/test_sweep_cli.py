@@ -61,7 +61,9 @@ def test_sweep_writes_results_summary_and_plots(
     assert quiet[0]["accuracy_oriented"] == quiet[1]["accuracy_oriented"]
     summary = (out / "summary.md").read_text()
     assert "95% Student t-interval" in summary
-    assert summary.count("| paper-3-l-turn |") == 4
+    table, _, gains = summary.partition("## Team against a single robot")
+    assert table.count("| paper-3-l-turn |") == 4
+    assert gains.count("| paper-3-l-turn | 2 |") == 2  # one per noise setting
     info = json.loads((out / "sweep.json").read_text())
     assert info["runs"] == 8
     assert info["parameters"] == {"sensor.noise": ["0", "1"]}
