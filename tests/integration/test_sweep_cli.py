@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import csv
 import json
-import warnings
 from pathlib import Path
 
 import pytest
@@ -109,28 +108,25 @@ def test_sweep_argument_errors(tmp_path: Path, capsys: pytest.CaptureFixture[str
 
 
 def test_sweep_on_a_local_dask_cluster_gives_the_same_results(tmp_path: Path) -> None:
-    distributed = pytest.importorskip("dask.distributed")  # in the dev extra: always there
+    import dask.distributed as distributed  # in the dev extra: this test never skips
+
     local = tmp_path / "local"
     args = [L_TURN, "--robots", "1,2", *TINY]
     assert main(["sweep", *args, "--jobs", "2", "--out", str(local)]) == 0
     remote = tmp_path / "remote"
-    with warnings.catch_warnings():
-        # Dask's own start-up chatter is not ours to fail on; only in this test
-        warnings.filterwarnings("ignore", module=r"(distributed|dask)(\..*)?")
-        with (
-            distributed.LocalCluster(
-                n_workers=1,
-                threads_per_worker=2,
-                processes=False,
-                protocol="tcp",
-                host="127.0.0.1",
-                scheduler_port=0,
-                dashboard_address=None,
-            ) as cluster,
-        ):
-            address = cluster.scheduler_address
-            assert address.startswith("tcp://127.0.0.1:")
-            code = main(["sweep", *args, "--cluster", address, "--out", str(remote)])
+    # no warning filter: Dask raises none here, and pytest turns any into an error
+    with distributed.LocalCluster(
+        n_workers=1,
+        threads_per_worker=2,
+        processes=False,
+        protocol="tcp",
+        host="127.0.0.1",
+        scheduler_port=0,
+        dashboard_address=None,
+    ) as cluster:
+        address = cluster.scheduler_address
+        assert address.startswith("tcp://127.0.0.1:")
+        code = main(["sweep", *args, "--cluster", address, "--out", str(remote)])
     assert code == 0
     assert (remote / "results.csv").read_bytes() == (local / "results.csv").read_bytes()
     info = json.loads((remote / "sweep.json").read_text())
