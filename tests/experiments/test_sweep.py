@@ -13,6 +13,7 @@ from numpy.testing import assert_allclose
 from tbmap.errors import ScenarioError, SweepError, TbmapError
 from tbmap.experiments.sweep import (
     NOISE_TERMS,
+    SweepResult,
     apply_settings,
     difference_interval,
     expand_grid,
@@ -345,3 +346,82 @@ def test_run_sweep_errors(tiny: Scenario) -> None:
     tasks = expand_grid([tiny], seeds=1)
     with pytest.raises(SweepError, match="jobs must be"):
         run_sweep(tasks, jobs=0)
+
+
+# --- files and pictures without running ----------------------------------------------
+
+
+def _synthetic(tiny: Scenario) -> SweepResult:
+    params = [
+        parse_parameter("fusion.strategy=broadcast,consensus"),
+        parse_parameter("evidence.zeta=0,0.1"),
+    ]
+    tasks = expand_grid([tiny], robots=[1, 2], seeds=3, parameters=params)
+    rows = []
+    for t in tasks:
+        settings = dict(t.settings)
+        accuracy = 0.3 * t.robots + 0.1 * float(settings["evidence.zeta"]) + 0.01 * t.seed
+        rows.append(
+            {
+                "scenario": t.scenario.name,
+                "robots": t.robots,
+                "seed": t.seed,
+                **settings,
+                "accuracy_type": 0.5,
+                "accuracy_oriented": accuracy,
+                "accuracy_two_step": None if t.seed == 0 else accuracy,
+                "mean_conflict": 0.0,
+            }
+        )
+    elapsed = tuple({"total": 1.0, "cpu": 0.5} for _ in tasks)
+    return SweepResult(
+        tasks=tuple(tasks),
+        rows=tuple(rows),
+        elapsed_s=elapsed,
+        parameters=("fusion.strategy", "evidence.zeta"),
+        wall_s=2.0,
+        jobs=2,
+    )
+
+
+def test_write_sweep_files_and_pictures(tiny: Scenario, tmp_path: Path) -> None:
+    result = _synthetic(tiny)
+    paths = write_sweep(result, tmp_path)
+    assert sorted(k for k in paths if k.startswith("plot:")) == [
+        "plot:c-evidence.zeta",
+        "plot:c-fusion.strategy",
+        "plot:c-robots",
+    ]
+    for key, path in paths.items():
+        if key.startswith("plot:"):
+            assert path.read_bytes()[:4] == b"\x89PNG"
+    rows = _read(tmp_path / "results.csv")
+    assert len(rows) == 24
+    assert rows[0]["accuracy_two_step"] == ""  # a missing value is an empty cell
+    summary = (tmp_path / "summary.md").read_text()
+    # cell (robots 2, consensus, zeta 0.1): accuracies 0.61, 0.62, 0.63
+    half = 2 * 4.302652729749464 * 0.01 / math.sqrt(3) / 2
+    line = next(
+        row for row in summary.splitlines() if row.startswith("| c | 2 | consensus | 0.1 | 3 |")
+    )
+    assert f"0.620 [{0.62 - half:.3f}, {0.62 + half:.3f}]" in line
+    gains = summary.partition("## Team against a single robot")[2]
+    # equal spreads and sizes: Welch's df = 4, t(0.975, 4) = 2.776445105
+    welch = 2.7764451051977934 * math.sqrt(2 * 0.0001 / 3)
+    assert f"| c | 2 | consensus | 0.1 | 0.300 [{0.3 - welch:.3f}, {0.3 + welch:.3f}] |" in gains
+    timings = _read(tmp_path / "timings.csv")
+    assert timings[0]["cpu_s"] == "0.5"
+
+
+def test_gains_need_a_single_robot(tiny: Scenario) -> None:
+    result = _synthetic(tiny)
+    keep = [i for i, t in enumerate(result.tasks) if t.robots == 2]
+    teams_only = SweepResult(
+        tasks=tuple(result.tasks[i] for i in keep),
+        rows=tuple(result.rows[i] for i in keep),
+        elapsed_s=tuple(result.elapsed_s[i] for i in keep),
+        parameters=result.parameters,
+        wall_s=1.0,
+        jobs=1,
+    )
+    assert format_gains(teams_only) == ""

@@ -87,6 +87,8 @@ def _panel(
         if numeric is None or len(x_texts) <= 8:
             ax.set_xticks(positions)
             ax.set_xticklabels(list(x_texts))
+        if numeric is None:
+            ax.set_xlim(-0.5, len(x_texts) - 0.5)
     axes[0].set_ylabel("accuracy over scored steps")
     if line_key is not None and len(lines) > 1:
         axes[-1].legend(fontsize="small", loc="lower right")
