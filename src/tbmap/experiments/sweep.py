@@ -472,6 +472,11 @@ def default_jobs() -> int:
         return os.cpu_count() or 1
 
 
+def _expected_cost(task: SweepTask) -> float:
+    """A run's length in robot-cells of route: a rough measure of its cost."""
+    return float(len(task.scenario.route) * task.robots)
+
+
 def _run_local(tasks: Sequence[SweepTask], jobs: int, report: Callable[[Any], None]) -> None:
     if jobs == 1:
         for task in tasks:
@@ -479,8 +484,10 @@ def _run_local(tasks: Sequence[SweepTask], jobs: int, report: Callable[[Any], No
         return
     # spawn: workers start clean (no inherited threads or state), on every platform
     context = multiprocessing.get_context("spawn")
+    # longest runs first, so that no worker is left with a long one at the end
+    order = sorted(tasks, key=_expected_cost, reverse=True)
     with ProcessPoolExecutor(max_workers=jobs, mp_context=context) as pool:
-        pending: set[Future[Any]] = {pool.submit(run_task, task) for task in tasks}
+        pending: set[Future[Any]] = {pool.submit(run_task, task) for task in order}
         try:
             while pending:
                 done, pending = wait(pending, return_when=FIRST_COMPLETED)
@@ -507,7 +514,8 @@ def _run_cluster(
         raise SweepError(msg) from exc
     try:
         with client.as_current():
-            futures = client.map(run_task, list(tasks), pure=False)
+            order = sorted(tasks, key=_expected_cost, reverse=True)
+            futures = client.map(run_task, order, pure=False)
             for future in distributed.as_completed(futures):
                 report(future.result())
     finally:
