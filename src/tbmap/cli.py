@@ -689,7 +689,7 @@ def _add_sweep_command(sub: argparse._SubParsersAction[argparse.ArgumentParser])
         help="Monte-Carlo over scenarios x team sizes x parameter values x seeds",
         description="Run every cell of the grid scenarios x team sizes x parameter values "
         "x seeds (0..S-1), in parallel; write results.csv (one row per run, the same "
-        "whatever the number of jobs), timings.csv, summary.md (mean and 95%% Student "
+        "whatever the number of jobs), timings.csv, summary.md (mean and 95% Student "
         "t-interval per cell) and plots/ (accuracy against team size and each parameter).",
     )
     sweep.add_argument("scenarios", nargs="+", metavar="SCENARIO.toml")

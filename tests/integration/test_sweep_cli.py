@@ -142,3 +142,13 @@ def test_sweep_unreachable_cluster_is_one_line(tmp_path: Path) -> None:
     tasks = expand_grid([load_scenario(L_TURN)], robots=[1], seeds=1, period_s=2.0)
     with pytest.raises(SweepError, match=r"cannot reach the Dask scheduler at tcp://127.0.0.1:9"):
         run_sweep(tasks, cluster="tcp://127.0.0.1:9", timeout_s=1.0)
+
+
+def test_sweep_malformed_cluster_address_is_one_line(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    code = main(["sweep", L_TURN, *TINY, "--cluster", "nonsense", "--out", str(tmp_path / "x")])
+    assert code == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith("tbmap: error: --cluster 'nonsense': not a scheduler address")
+    assert "\n" not in err

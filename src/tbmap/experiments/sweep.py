@@ -508,6 +508,12 @@ def _run_cluster(
         msg = "--cluster needs Dask: pip install 'tbmap[cluster]'"
         raise SweepError(msg) from exc
     try:
+        # checked first: a Client that fails on a malformed address hangs at exit
+        distributed.comm.get_address_host_port(address)
+    except ValueError as exc:
+        msg = f"--cluster {address!r}: not a scheduler address (tcp://HOST:PORT): {exc}"
+        raise SweepError(msg) from exc
+    try:
         client = distributed.Client(address, timeout=f"{timeout_s}s", set_as_default=False)
     except (OSError, TimeoutError, ValueError) as exc:
         msg = f"cannot reach the Dask scheduler at {address}: {exc}"
