@@ -167,6 +167,9 @@ def test_expand_grid_defaults_to_each_scenarios_team(tiny: Scenario) -> None:
         ({"robots": []}, "non-empty list"),
         ({"robots": [1, 1]}, "distinct"),
         ({"robots": [0]}, "positive"),
+        ({"period_s": 0.0}, "period_s must be a positive number"),
+        ({"period_s": math.inf}, "period_s must be a positive number"),
+        ({"strategy": "shout"}, "strategy: strategy: must be one of"),
         (
             {
                 "parameters": [

@@ -326,7 +326,8 @@ def expand_grid(
     Raises
     ------
     SweepError
-        On no scenario, a bad team size, seed count or repeated parameter.
+        On no scenario, a bad team size, seed count, period, strategy or a repeated
+        parameter.
     ScenarioError
         When a setting or a team size does not fit a scenario.
 
@@ -353,6 +354,15 @@ def expand_grid(
         if any(n < 1 for n in robots) or len(set(robots)) != len(robots):
             msg = f"team sizes must be positive and distinct, got {list(robots)}"
             raise SweepError(msg)
+    if not (isinstance(period_s, int | float) and math.isfinite(period_s) and period_s > 0):
+        msg = f"period_s must be a positive number of seconds, got {period_s!r}"
+        raise SweepError(msg)
+    if strategy is not None:
+        try:
+            FusionConfig(strategy=strategy)
+        except ScenarioError as exc:
+            msg = f"strategy: {exc}"
+            raise SweepError(msg) from exc
     names = [p.name for p in parameters]
     if len(set(names)) != len(names):
         msg = f"a parameter is swept twice: {', '.join(names)}"
