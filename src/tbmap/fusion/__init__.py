@@ -18,12 +18,19 @@ from tbmap.fusion.messages import (
     read_assignment_message,
     read_consensus_message,
 )
-from tbmap.fusion.network import check_graph, complete_graph, disk_graph, random_geometric_graph
+from tbmap.fusion.network import (
+    check_graph,
+    communication_graph,
+    complete_graph,
+    disk_graph,
+    random_geometric_graph,
+)
 from tbmap.fusion.result import FusionResult
-from tbmap.fusion.strategies import STRATEGIES, Strategy, fuse
-from tbmap.fusion.twostep import StepTwo, TwoStepResult, fuse_two_step
+from tbmap.fusion.strategies import MAX_ELEMENTS, STRATEGIES, Strategy, fuse
+from tbmap.fusion.twostep import StepTwo, TwoStepResult, evidence_step_two, fuse_two_step
 
 __all__ = [
+    "MAX_ELEMENTS",
     "STRATEGIES",
     "AssignmentMessage",
     "ConsensusMessage",
@@ -32,9 +39,11 @@ __all__ = [
     "Strategy",
     "TwoStepResult",
     "check_graph",
+    "communication_graph",
     "complete_graph",
     "disk_graph",
     "encode",
+    "evidence_step_two",
     "frame_id",
     "fuse",
     "fuse_two_step",

@@ -18,9 +18,10 @@ Decoding never trusts the bytes: anything malformed or foreign raises
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import math
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from typing import Annotated, TypeVar
 
 import msgspec
@@ -39,6 +40,7 @@ __all__ = [
     "make_assignment_message",
     "read_assignment_message",
     "read_consensus_message",
+    "read_consensus_round",
 ]
 
 _T = TypeVar("_T")
@@ -47,6 +49,7 @@ _Id = Annotated[int, msgspec.Meta(ge=0, le=2**32 - 1)]
 _Mask = Annotated[int, msgspec.Meta(ge=0)]
 
 
+@functools.lru_cache(maxsize=64)
 def frame_id(frame: Frame) -> int:
     """Return a stable 32-bit id of ``frame``: a BLAKE2b hash of its element names in order.
 
@@ -161,7 +164,11 @@ def _check_header(sender: int, frame_value: int, frame: Frame, count: int) -> No
 
 
 def read_assignment_message(
-    data: bytes, *, frame: Frame, count: int
+    data: bytes,
+    *,
+    frame: Frame,
+    count: int,
+    checked: dict[tuple[int, tuple[tuple[int, float], ...]], MassFunction] | None = None,
 ) -> tuple[AssignmentMessage, dict[int, MassFunction]]:
     """Decode and check an :class:`AssignmentMessage`; return it and its assignments.
 
@@ -173,6 +180,9 @@ def read_assignment_message(
         The frame the receiver works on; the message's frame id must be its id.
     count : int
         Team size: robot ids are ``0 .. count-1``.
+    checked : dict, optional
+        Items that passed the checks before, by (robot, focal pairs); a relayed item seen
+        again is taken from here instead of being checked again. Updated in place.
 
     Raises
     ------
@@ -205,6 +215,10 @@ def read_assignment_message(
         if item.robot in result:
             msg = f"robot {item.robot}'s assignment appears twice in one message"
             raise MessageError(msg)
+        key = (item.robot, tuple(item.focal)) if checked is not None else None
+        if key is not None and checked is not None and key in checked:
+            result[item.robot] = checked[key]
+            continue
         masses: dict[int, float] = {}
         for mask, mass in item.focal:
             if mask > frame.full:
@@ -222,6 +236,8 @@ def read_assignment_message(
         except InvalidMassError as exc:
             msg = f"robot {item.robot}: {exc}"
             raise MessageError(msg) from exc
+        if key is not None and checked is not None:
+            checked[key] = result[item.robot]
     return message, result
 
 
@@ -250,6 +266,53 @@ def read_consensus_message(
         wrong length, or values that are not finite.
     """
     message = _decode(_consensus_decoder, data)
+    _check_consensus(message, frame, count, columns)
+    state = np.frombuffer(message.state, dtype="<f8").astype(np.float64)
+    flows = np.frombuffer(message.flows, dtype="<f8").reshape(len(message.neighbours), columns)
+    if not (np.isfinite(state).all() and np.isfinite(flows).all()):
+        msg = "consensus values must be finite"
+        raise MessageError(msg)
+    size = 1 << len(frame)
+    zero = np.unpackbits(np.frombuffer(message.zero, dtype=np.uint8))[:size].astype(bool)
+    return message, state, zero, flows.astype(np.float64)
+
+
+def read_consensus_round(
+    messages: Sequence[bytes], *, frame: Frame, count: int, columns: int
+) -> tuple[list[ConsensusMessage], NDArray[np.float64], NDArray[np.bool_], NDArray[np.float64]]:
+    """Decode and check one round's consensus messages at once (as :func:`read_consensus_message`).
+
+    Returns the messages, their states stacked (R, columns), zero flags (R, 2**n) and
+    all flows stacked in message order (sum of neighbours, columns).
+
+    Raises
+    ------
+    MessageError
+        As soon as one message fails its checks.
+    """
+    decoded = [_decode(_consensus_decoder, data) for data in messages]
+    for message in decoded:
+        _check_consensus(message, frame, count, columns)
+    size = 1 << len(frame)
+    # Read-only views of the joined bytes: no copy of what may be many megabytes.
+    states = np.frombuffer(b"".join(m.state for m in decoded), dtype="<f8")
+    states = states.reshape(len(decoded), columns)
+    flows = np.frombuffer(b"".join(m.flows for m in decoded), dtype="<f8").reshape(-1, columns)
+    if not (_all_finite(states) and _all_finite(flows)):
+        msg = "consensus values must be finite"
+        raise MessageError(msg)
+    packed = np.frombuffer(b"".join(m.zero for m in decoded), dtype=np.uint8)
+    zero = np.unpackbits(packed.reshape(len(decoded), -1), axis=1)[:, :size].astype(bool)
+    return decoded, states, zero, flows
+
+
+def _all_finite(values: NDArray[np.float64]) -> bool:
+    # One pass, no temporary: a sum is finite only if every term is (inf and nan
+    # propagate); only a sum that overflows needs the exact check.
+    return bool(np.isfinite(values.sum()) or np.isfinite(values).all())
+
+
+def _check_consensus(message: ConsensusMessage, frame: Frame, count: int, columns: int) -> None:
     _check_header(message.sender, message.frame, frame, count)
     size = 1 << len(frame)
     if len(message.state) != 8 * columns:
@@ -261,18 +324,10 @@ def read_consensus_message(
     if message.leader >= count or message.degree >= count:
         msg = f"leader {message.leader} or degree {message.degree} outside the team"
         raise MessageError(msg)
-    if any(j >= count for j in message.neighbours) or len(set(message.neighbours)) != len(
-        message.neighbours
-    ):
+    neighbours = message.neighbours
+    if neighbours and (max(neighbours) >= count or len(set(neighbours)) != len(neighbours)):
         msg = "flows for unknown or repeated neighbours"
         raise MessageError(msg)
-    if len(message.flows) != 8 * columns * len(message.neighbours):
-        msg = f"flows of {len(message.flows)} bytes for {len(message.neighbours)} neighbours"
+    if len(message.flows) != 8 * columns * len(neighbours):
+        msg = f"flows of {len(message.flows)} bytes for {len(neighbours)} neighbours"
         raise MessageError(msg)
-    state = np.frombuffer(message.state, dtype="<f8")
-    flows = np.frombuffer(message.flows, dtype="<f8").reshape(len(message.neighbours), columns)
-    if not (np.all(np.isfinite(state)) and np.all(np.isfinite(flows))):
-        msg = "consensus values must be finite"
-        raise MessageError(msg)
-    zero = np.unpackbits(np.frombuffer(message.zero, dtype=np.uint8))[:size].astype(bool)
-    return message, state.astype(np.float64), zero, flows.astype(np.float64)

@@ -17,12 +17,15 @@ from tbmap.fusion.flooding import run_flooding
 from tbmap.fusion.network import check_graph
 from tbmap.fusion.result import ErrorTracker, FusionResult
 
-__all__ = ["STRATEGIES", "Strategy", "fuse"]
+__all__ = ["MAX_ELEMENTS", "STRATEGIES", "Strategy", "fuse"]
 
 Strategy = Literal["broadcast", "flooding", "consensus"]
 STRATEGIES: tuple[Strategy, ...] = ("broadcast", "flooding", "consensus")
 
 _CONSENSUS_ROUNDS = 20_000
+
+MAX_ELEMENTS = 20
+"""Largest frame :func:`fuse` takes: consensus states and error tracking are dense."""
 
 
 def fuse(
@@ -71,7 +74,10 @@ def fuse(
         estimates it by a second consensus in the same messages.
     injected : sequence of (round, receiver, bytes)
         Extra messages delivered to ``receiver`` in ``round`` (tests of foreign or
-        malformed traffic); they are checked like any message.
+        malformed traffic); they are checked like any message. Broadcast and flooding
+        take in a valid one from a neighbour (a duplicate or an early relay is
+        harmless); consensus takes one message per neighbour per round, the round's
+        own, and rejects every extra one.
 
     Returns
     -------
@@ -82,7 +88,8 @@ def fuse(
     Raises
     ------
     NetworkError
-        When the graph's nodes are not ``0 .. N-1`` or an argument is out of range.
+        When the graph's nodes are not ``0 .. N-1``, an argument is out of range, or the
+        frame has more than :data:`MAX_ELEMENTS` elements.
     FrameMismatchError
         When the assignments are not on one frame.
 
@@ -101,7 +108,13 @@ def fuse(
         msg = "assignments must be a sequence of MassFunction, one per robot"
         raise TypeError(msg)
     assignments = list(assignments)
-    check_same_frame(assignments)
+    frame = check_same_frame(assignments)
+    if len(frame) > MAX_ELEMENTS:
+        msg = (
+            f"fuse tracks every robot on dense vectors of 2**n subsets: frames of at most "
+            f"{MAX_ELEMENTS} elements, got {len(frame)}"
+        )
+        raise NetworkError(msg)
     count = len(assignments)
     graph = check_graph(graph, count)
     if strategy not in STRATEGIES:
