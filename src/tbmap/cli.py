@@ -327,8 +327,8 @@ def _add_patterns_commands(sub: argparse._SubParsersAction[argparse.ArgumentPars
 
 
 def _cmd_scenario_show(args: argparse.Namespace) -> int:
-    from tbmap.sim import load_scenario
-    from tbmap.sim.drawing import draw_scenario, format_pattern_grid
+    from tbmap.experiments.plots import draw_scenario
+    from tbmap.sim import format_pattern_grid, load_scenario
 
     scenario = load_scenario(args.file)
     n_rows, n_cols = scenario.grid.shape
@@ -347,8 +347,8 @@ def _cmd_scenario_show(args: argparse.Namespace) -> int:
 
 
 def _cmd_simulate(args: argparse.Namespace) -> int:
+    from tbmap.experiments.plots import draw_readings
     from tbmap.sim import load_scenario, run_simulation, save_run
-    from tbmap.sim.drawing import draw_readings
 
     scenario = load_scenario(args.file)
     if args.robots is not None and not 1 <= args.robots <= 64:
@@ -402,8 +402,8 @@ def _cmd_perceive(args: argparse.Namespace) -> int:
     import math
 
     from tbmap.errors import PerceptionError
+    from tbmap.experiments.perception_plots import draw_local_map
     from tbmap.perception import LocalMapParams
-    from tbmap.perception.plotting import draw_local_map
     from tbmap.sim import load_run
 
     run = load_run(args.file)

@@ -16,6 +16,7 @@ from tbmap.sim.config import (
     RobotsConfig,
     Scenario,
     SensorConfig,
+    format_pattern_grid,
     load_scenario,
     parse_scenario,
 )
@@ -48,6 +49,7 @@ __all__ = [
     "Step",
     "cast_rays",
     "cast_rays_loop",
+    "format_pattern_grid",
     "formation_offsets",
     "load_run",
     "load_scenario",

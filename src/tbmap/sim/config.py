@@ -30,6 +30,7 @@ __all__ = [
     "RobotsConfig",
     "Scenario",
     "SensorConfig",
+    "format_pattern_grid",
     "load_scenario",
     "parse_scenario",
 ]
@@ -604,3 +605,31 @@ def load_scenario(path: str | Path) -> Scenario:
         msg = f"{path}: not UTF-8 text: {exc}"
         raise ScenarioError(msg) from exc
     return parse_scenario(text, source=str(path))
+
+
+def format_pattern_grid(scenario: Scenario) -> str:
+    """Return the map as text with each free cell's pattern type letter (route cells marked).
+
+    Examples
+    --------
+    >>> from tbmap.sim.grid import GridMap
+    >>> print(format_pattern_grid(Scenario("s", GridMap.from_text("####\\n#..#\\n####"),
+    ...                                    [(1, 1), (1, 2)])))
+    ####
+    #dd#
+    ####
+    """
+    grid = scenario.grid
+    on_route = set(scenario.route)
+    lines = []
+    for row in range(grid.shape[0]):
+        chars = []
+        for col in range(grid.shape[1]):
+            if not grid.is_free(row, col):
+                chars.append("#")
+                continue
+            name = grid.pattern(row, col)
+            letter = name[0] if name else "?"
+            chars.append(letter.lower() if (row, col) in on_route else letter)
+        lines.append("".join(chars))
+    return "\n".join(lines)

@@ -10,8 +10,8 @@ import pytest
 from matplotlib.figure import Figure
 
 from tbmap.errors import PerceptionError
+from tbmap.experiments.perception_plots import draw_local_map, plot_extraction
 from tbmap.perception import extract
-from tbmap.perception.plotting import draw_local_map, plot_extraction
 from tbmap.perception.synthetic import SensorModel, cell_walls, ray_cast, synthetic_local_map
 from tbmap.scan import Pose, Scan
 

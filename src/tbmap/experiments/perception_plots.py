@@ -4,7 +4,7 @@
 concave hollow) and labels on a matplotlib ``Axes``; :func:`draw_local_map` does the
 whole step for a list of :class:`~tbmap.scan.Scan` objects (local map, extraction,
 picture). Only the CLI reads saved simulation runs; this module takes scans, so it works
-on real logs too. ``python -m tbmap.perception.plotting OUT.png`` draws the README's
+on real logs too. ``python -m tbmap.experiments.perception_plots OUT.png`` draws the README's
 example picture from seeded synthetic local maps.
 """
 
