@@ -139,3 +139,16 @@ def test_a_result_is_immutable_and_reports_rounds_and_bytes_to_a_tolerance() -> 
     assert result.rounds_to(-1.0) is None
     assert result.bytes_to(-1.0) is None
     assert result.bytes_by_round[0] == 0
+
+
+def test_untracked_fusion_gives_the_same_combinations_without_errors() -> None:
+    assignments = random_assignments(6, TYPES, rng=5)
+    graph = nx.cycle_graph(6)
+    for strategy in ("broadcast", "flooding"):
+        tracked = fuse(assignments, graph, strategy=strategy)
+        bare = fuse(assignments, graph, strategy=strategy, track_error=False)
+        assert bare.rounds == tracked.rounds
+        assert np.array_equal(bare.bytes_sent, tracked.bytes_sent)
+        assert all(a == b for a, b in zip(bare.per_robot, tracked.per_robot, strict=True))
+        assert np.isnan(bare.error_by_round).all()
+        assert bare.error_by_round.shape == tracked.error_by_round.shape

@@ -43,7 +43,6 @@ from tbmap.topomap import (
     build_map,
     compare_places,
     find_places,
-    pattern_type,
 )
 
 __all__ = [
@@ -410,7 +409,7 @@ def run_scenario(
             "loss": fusion.loss,
         }
         if decision in ("both", "joint"):
-            fused = fuse(oriented, graph, rng=channel_rng, **common)
+            fused = fuse(oriented, graph, rng=channel_rng, track_error=False, **common)
             decisions = [joint_decision(m) for m in fused.per_robot]
             joint = decisions[0]
             agree_joint = all(d.oriented_estimate == joint.oriented_estimate for d in decisions)
@@ -493,21 +492,15 @@ def _two_step(
     common: dict[str, Any],
     params: dict[str, Any],
 ) -> tuple[TeamDecision, bool, int]:
-    candidates: dict[int, tuple[str, ...]] = {}
-
-    def step_two(robot: int, combined: MassFunction) -> MassFunction:
+    def step_two(robot: int, combined: MassFunction) -> MassFunction | None:
         chosen = candidate_types(combined)
-        candidates[robot] = chosen
-        if not chosen:  # total conflict at step 1: nothing to orient; a vacuous placeholder
-            chosen = tuple(pattern_type(name) for name in combined.frame.elements)
+        if not chosen:  # total conflict at step 1 (zeta = 0): nothing to orient
+            return None
         return assign_step_two(extractions[robot], chosen, **params)
 
-    result = fuse_two_step(types, step_two, graph, rng=rng, **common)
+    result = fuse_two_step(types, step_two, graph, rng=rng, track_error=False, **common)
     decisions = [
-        two_step_decision(
-            result.first.per_robot[i], result.per_robot[i] if candidates.get(i) else None
-        )
-        for i in range(len(types))
+        two_step_decision(result.first.per_robot[i], result.per_robot[i]) for i in range(len(types))
     ]
     first = decisions[0]
     agree = all(d.oriented_estimate == first.oriented_estimate for d in decisions)

@@ -73,10 +73,14 @@ def run_flooding(
     items_cache: dict[tuple[int, int], tuple[MassFunction, Assignment]] = {}
     checked: dict[tuple[int, tuple[tuple[int, float], ...]], MassFunction] = {}
 
-    logs, zero = log_commonalities(assignments)
-    team_logs = np.where(zero, LOG_ZERO, logs)  # exp(sum) is 0 wherever one q is 0
-    sums = team_logs.copy()
-    tracker.record(masses_from_log_commonality(sums))
+    tracking = tracker.enabled
+    if tracking:
+        logs, zero = log_commonalities(assignments)
+        team_logs = np.where(zero, LOG_ZERO, logs)  # exp(sum) is 0 wherever one q is 0
+        sums = team_logs.copy()
+        tracker.record(masses_from_log_commonality(sums))
+    else:
+        tracker.record(np.zeros((0, 0)))
 
     done = 0
     for r in range(1, rounds + 1):
@@ -157,15 +161,20 @@ def run_flooding(
             if ack is not None:
                 acked[(j, sender)] |= ack
                 acked[(j, sender)][list(items_in)] = True
-        new = held & ~before
-        rows = np.flatnonzero(new.any(axis=1))
-        if rows.size:
-            cols = np.flatnonzero(new.any(axis=0))
-            sums[rows] += new[np.ix_(rows, cols)].astype(np.float64) @ team_logs[cols]
-        changed = (
-            masses_from_log_commonality(sums[rows]) if rows.size else np.zeros((0, sums.shape[1]))
-        )
-        tracker.record(changed, rows)
+        if tracking:
+            new = held & ~before
+            rows = np.flatnonzero(new.any(axis=1))
+            if rows.size:
+                cols = np.flatnonzero(new.any(axis=0))
+                sums[rows] += new[np.ix_(rows, cols)].astype(np.float64) @ team_logs[cols]
+            changed = (
+                masses_from_log_commonality(sums[rows])
+                if rows.size
+                else np.zeros((0, sums.shape[1]))
+            )
+            tracker.record(changed, rows)
+        else:
+            tracker.record(np.zeros((0, 0)))
         done = r
     per_robot = _combine_held(held, store)
     return FusionResult(

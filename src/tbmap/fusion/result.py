@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -104,33 +105,43 @@ class FusionResult:
 class ErrorTracker:
     """Each robot's error against the centralised and its component's combination."""
 
-    def __init__(self, assignments: Sequence[MassFunction], graph: nx.Graph) -> None:
+    def __init__(
+        self, assignments: Sequence[MassFunction], graph: nx.Graph, *, enabled: bool = True
+    ) -> None:
         frame = assignments[0].frame
         self.frame: Frame = frame
+        self.enabled = enabled
         self.reference = conjunctive(*assignments)
-        self.reference_dense = self.reference.to_dense()
         count = len(assignments)
+        self.rows: list[NDArray[np.float64]] = []
         self.component = np.zeros(count, dtype=np.int64)
-        refs = []
         self.members: list[list[int]] = []
         for c, nodes in enumerate(sorted(nx.connected_components(graph), key=min)):
             members = sorted(nodes)
             self.members.append(members)
             self.component[members] = c
-            refs.append(
+        self._local = np.zeros(count)
+        if not enabled:  # errors are NaN: nothing dense is computed
+            return
+        self.reference_dense = self.reference.to_dense()
+        self.component_dense = np.stack(
+            [
                 self.reference_dense
                 if len(members) == count
                 else conjunctive(*(assignments[i] for i in members)).to_dense()
-            )
-        self.component_dense = np.stack(refs)
-        self.rows: list[NDArray[np.float64]] = []
-        self._local = np.zeros(count)
+                for members in self.members
+            ]
+        )
 
     def record(self, masses: NDArray[np.float64], rows: NDArray[np.int64] | None = None) -> float:
         """Record the errors of the dense (N, 2**n) masses; return the worst component error.
 
         When ``rows`` is given, only those robots changed: ``masses`` holds their rows.
+        A disabled tracker records a row of NaN and returns NaN.
         """
+        if not self.enabled:
+            self.rows.append(np.full(self.component.shape[0], np.nan))
+            return math.nan
         if rows is None:
             error = np.abs(masses - self.reference_dense).max(axis=1)
             if len(self.members) == 1:  # connected: the component's combination is the team's

@@ -39,6 +39,7 @@ def fuse(
     rng: np.random.Generator | int | None = None,
     team_size: TeamSize = "known",
     injected: Sequence[tuple[int, int, bytes]] = (),
+    track_error: bool = True,
 ) -> FusionResult:
     """Combine each robot's assignment with the team's over the communication ``graph``.
 
@@ -135,7 +136,7 @@ def fuse(
         msg = f"rounds must be a non-negative int, got {rounds!r}"
         raise NetworkError(msg)
     rng = np.random.default_rng(rng)
-    tracker = ErrorTracker(assignments, graph)
+    tracker = ErrorTracker(assignments, graph, enabled=track_error or strategy == "consensus")
     if strategy == "consensus":
         return run_consensus(
             assignments,

@@ -124,6 +124,7 @@ def fuse_two_step(
     loss: float = 0.0,
     rng: np.random.Generator | int | None = None,
     team_size: TeamSize = "known",
+    track_error: bool = True,
 ) -> TwoStepResult:
     """Fuse on the type frame, then on the orientations of the candidates only.
 
@@ -136,7 +137,7 @@ def fuse_two_step(
         frame of the candidates' orientations), or None to sit step 2 out. With
         :mod:`tbmap.evidence`: ``lambda i, m: assign_step_two(observations[i],
         candidate_types(m))``.
-    graph, strategy, rounds, tol, loss, rng, team_size
+    graph, strategy, rounds, tol, loss, rng, team_size, track_error
         As for :func:`~tbmap.fusion.fuse`, used by both steps (``rounds`` for each).
 
     Examples
@@ -167,6 +168,7 @@ def fuse_two_step(
             loss=loss,
             rng=seed,
             team_size=team_size,
+            track_error=track_error,
         )
 
     first = run(type_assignments, graph, seeds[0])
