@@ -600,6 +600,23 @@ def _team_sizes(text: str) -> list[int]:
     return [_positive_int(part) for part in text.split(",") if part.strip()]
 
 
+def _add_run_options(parser: argparse.ArgumentParser) -> None:
+    """Add the options that ``run`` and ``sweep`` share: noise, strategy, period."""
+    parser.add_argument("--no-noise", action="store_true", help="exact sensors, compass, odometry")
+    parser.add_argument(
+        "--strategy",
+        choices=["broadcast", "flooding", "consensus"],
+        help="fusion strategy (default: the scenario's, else broadcast)",
+    )
+    parser.add_argument(
+        "--period",
+        type=_positive_float,
+        default=1.0,
+        metavar="S",
+        help="extraction period, seconds (1)",
+    )
+
+
 def _add_experiments_commands(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     run = sub.add_parser(
         "run", help="drive a team through a scenario: perceive, assign, fuse, decide, map"
@@ -607,19 +624,7 @@ def _add_experiments_commands(sub: argparse._SubParsersAction[argparse.ArgumentP
     run.add_argument("scenario", metavar="SCENARIO.toml")
     run.add_argument("--robots", type=_positive_int, help="team size (default: the scenario's)")
     run.add_argument("--seed", type=int, default=0, help="root of every random draw (0)")
-    run.add_argument("--no-noise", action="store_true", help="exact sensors, compass, odometry")
-    run.add_argument(
-        "--strategy",
-        choices=["broadcast", "flooding", "consensus"],
-        help="fusion strategy (default: the scenario's, else broadcast)",
-    )
-    run.add_argument(
-        "--period",
-        type=_positive_float,
-        default=1.0,
-        metavar="S",
-        help="extraction period, seconds (1)",
-    )
+    _add_run_options(run)
     run.add_argument("--no-plots", action="store_true", help="skip timeline.png and map.png")
     run.add_argument("--out", required=True, metavar="DIR")
     run.set_defaults(handler=_cmd_run)
@@ -712,19 +717,7 @@ def _add_sweep_command(sub: argparse._SubParsersAction[argparse.ArgumentParser])
         "noise term of the sensor (range sigma terms, outlier probability, compass "
         "sigma) by K: 0 is noise-free, 1 the scenario's own",
     )
-    sweep.add_argument("--no-noise", action="store_true", help="exact sensors, compass, odometry")
-    sweep.add_argument(
-        "--strategy",
-        choices=["broadcast", "flooding", "consensus"],
-        help="fusion strategy (default: the scenario's, else broadcast)",
-    )
-    sweep.add_argument(
-        "--period",
-        type=_positive_float,
-        default=1.0,
-        metavar="S",
-        help="extraction period, seconds (1)",
-    )
+    _add_run_options(sweep)
     sweep.add_argument(
         "--jobs", type=_positive_int, metavar="N", help="worker processes (default: all cores)"
     )

@@ -166,10 +166,8 @@ def test_shipped_scenarios_have_no_open_halls_and_one_cell_corridors(path: Path)
 
 
 def test_names_agree_with_the_pattern_library() -> None:
-    from tbmap.patterns import oriented_frame, type_from_open_sides
+    from tbmap.patterns import type_from_open_sides
 
-    frame = oriented_frame()
-    assert set(frame.names(frame.full)) == set(PATTERN_NAMES)
     for k in range(1, 5):
         for sides in itertools.combinations("NESW", k):
             name = pattern_name("".join(sides))

@@ -17,6 +17,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from tbmap.errors import ScenarioError
+from tbmap.patterns import oriented_frame
 
 __all__ = [
     "PATTERN_NAMES",
@@ -29,24 +30,8 @@ __all__ = [
 SIDE_STEPS: dict[str, tuple[int, int]] = {"N": (-1, 0), "E": (0, 1), "S": (1, 0), "W": (0, -1)}
 """The (row, col) step to the 4-neighbour on each side, sides in ``NESW`` order."""
 
-PATTERN_NAMES = (
-    "O:NS",
-    "O:EW",
-    "D:N",
-    "D:E",
-    "D:S",
-    "D:W",
-    "L:NE",
-    "L:ES",
-    "L:SW",
-    "L:NW",
-    "T:NES",
-    "T:ESW",
-    "T:NSW",
-    "T:NEW",
-    "X:NESW",
-)
-"""The 15 oriented pattern names of SPEC section 1."""
+PATTERN_NAMES: tuple[str, ...] = oriented_frame().elements
+"""The 15 oriented pattern names of SPEC section 1 (the pattern library's frame)."""
 
 
 class OpenHallWarning(UserWarning):
