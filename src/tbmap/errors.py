@@ -71,5 +71,9 @@ class NetworkError(TbmapError, ValueError):
     """A communication graph that does not fit the team, or a fusion run set up wrongly."""
 
 
+class SweepError(TbmapError, ValueError):
+    """A Monte-Carlo sweep set up wrongly: a bad ``--param``, team size, seed count or cluster."""
+
+
 class TeamKeyError(TbmapError, ValueError):
     """No team key (neither ``--key-file`` nor ``TBMAP_TEAM_KEY``), or an unreadable one."""

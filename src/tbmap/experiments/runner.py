@@ -32,7 +32,7 @@ from tbmap.evidence import (
     two_step_decision,
 )
 from tbmap.experiments.metrics import Accuracy, StepTruth, score, step_truth
-from tbmap.fusion import complete_graph, disk_graph, fuse, fuse_two_step
+from tbmap.fusion import communication_graph, fuse, fuse_two_step
 from tbmap.perception import Extraction, LocalMapParams, PerceptionParams, build_local_map, extract
 from tbmap.scan import Scan
 from tbmap.sim import MODES, EvidenceConfig, Scenario, SimulationRun, run_simulation
@@ -43,7 +43,6 @@ from tbmap.topomap import (
     build_map,
     compare_places,
     find_places,
-    pattern_type,
 )
 
 __all__ = [
@@ -301,14 +300,6 @@ def evidence_params(evidence: EvidenceConfig) -> dict[str, Any]:
     }
 
 
-def _graph(scenario: Scenario, positions: np.ndarray) -> nx.Graph:
-    fusion = scenario.fusion
-    count = scenario.robots.count
-    if fusion.graph == "disk" and fusion.range_m is not None:
-        return disk_graph(positions, range_m=fusion.range_m)
-    return complete_graph(count)
-
-
 def run_scenario(
     scenario: Scenario,
     *,
@@ -405,7 +396,9 @@ def run_scenario(
         oriented = [assign(e, frame="oriented", **params) for e in extractions]
         types = [assign(e, frame="type", **params) for e in extractions]
         positions = simulation.true_pose[cycle, 0, :, :2]
-        graph = _graph(scenario, positions)
+        graph = communication_graph(
+            fusion.graph, count=count, positions_m=positions, range_m=fusion.range_m
+        )
         tick = time.perf_counter()
         joint = two = None
         agree_joint = agree_two = True
@@ -416,7 +409,7 @@ def run_scenario(
             "loss": fusion.loss,
         }
         if decision in ("both", "joint"):
-            fused = fuse(oriented, graph, rng=channel_rng, **common)
+            fused = fuse(oriented, graph, rng=channel_rng, track_error=False, **common)
             decisions = [joint_decision(m) for m in fused.per_robot]
             joint = decisions[0]
             agree_joint = all(d.oriented_estimate == joint.oriented_estimate for d in decisions)
@@ -499,21 +492,15 @@ def _two_step(
     common: dict[str, Any],
     params: dict[str, Any],
 ) -> tuple[TeamDecision, bool, int]:
-    candidates: dict[int, tuple[str, ...]] = {}
-
-    def step_two(robot: int, combined: MassFunction) -> MassFunction:
+    def step_two(robot: int, combined: MassFunction) -> MassFunction | None:
         chosen = candidate_types(combined)
-        candidates[robot] = chosen
-        if not chosen:  # total conflict at step 1: nothing to orient; a vacuous placeholder
-            chosen = tuple(pattern_type(name) for name in combined.frame.elements)
+        if not chosen:  # total conflict at step 1 (zeta = 0): nothing to orient
+            return None
         return assign_step_two(extractions[robot], chosen, **params)
 
-    result = fuse_two_step(types, step_two, graph, rng=rng, **common)
+    result = fuse_two_step(types, step_two, graph, rng=rng, track_error=False, **common)
     decisions = [
-        two_step_decision(
-            result.first.per_robot[i], result.per_robot[i] if candidates.get(i) else None
-        )
-        for i in range(len(types))
+        two_step_decision(result.first.per_robot[i], result.per_robot[i]) for i in range(len(types))
     ]
     first = decisions[0]
     agree = all(d.oriented_estimate == first.oriented_estimate for d in decisions)
