@@ -255,12 +255,17 @@ def find_walls(
     A segment that continues a corner's leg (nearly parallel, an end-point within
     ``duplicate_dist_m`` of the leg's line and at most ``leg_gap_m`` beyond its end) is the
     same wall seen through a gap, such as the sector a teammate occludes, and is no wall
-    of its own.
+    of its own. A wall of the pattern the robot stands in runs beside it: a segment whose
+    foot of the perpendicular from the robot lies more than ``wall_foot_margin_m`` beyond
+    either end is no wall (a concave corner's leg whose other leg went unseen, or the end
+    of a corridor wall left behind) and gets no label.
 
     Examples
     --------
     >>> [w.label for w in find_walls([Segment((0.75, -1.0), (0.75, 1.0), 40)], [])]
     ['W_E']
+    >>> find_walls([Segment((0.75, -1.5), (0.75, -0.5), 40)], [])
+    ()
     """
     params = params or PerceptionParams()
     legs = {leg for corner in corners for leg in corner.legs}
@@ -273,6 +278,13 @@ def find_walls(
         mx, my = segment.midpoint_m
         signed = (mx - robot_xy[0]) * normal[0] + (my - robot_xy[1]) * normal[1]
         foot = (robot_xy[0] + signed * normal[0], robot_xy[1] + signed * normal[1])
+        # a wall of the robot's place runs beside it; a stub it sees only obliquely is a
+        # corner's leg whose other leg is hidden, or the end of a wall left behind
+        start = segment.start_m
+        along = (robot_xy[0] - start[0]) * d[0] + (robot_xy[1] - start[1]) * d[1]
+        margin = params.wall_foot_margin_m
+        if along < -margin or along > segment.length_m + margin:
+            continue
         sign = 1.0 if signed >= 0.0 else -1.0
         towards = (sign * normal[0], sign * normal[1])
         walls.append(

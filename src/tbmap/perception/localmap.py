@@ -4,12 +4,14 @@ SPEC section 4: the points of the robot's readings over the last window — the 
 360-degree turn, or the last 2 s of motion — in the current compass frame via odometry.
 
 The window is found walking back from the latest scan: a scan is kept while (a) the robot
-has moved (translated) for at most ``motion_window_s`` since it, (b) the robot had not
+has moved (translated) for at most ``motion_window_s`` since it, or it was taken within
+``near_m`` of the robot's current position, (b) the robot had not
 yet turned a full ``turn_rad`` since it (the heading change is measured on the unwrapped
 compass heading, so compass noise does not add up), and (c) it is at most
 ``max_window_s`` old. So a robot turning in place sees its last full turn; a robot that
-drove on after a turn keeps the turn until it has driven ``motion_window_s``; a robot
-driving straight sees its last ``motion_window_s``.
+drove on after a turn keeps the turn until it is ``near_m`` from where it turned (and has
+driven ``motion_window_s``); a robot driving straight sees the last ``near_m`` of its path
+(at least its last ``motion_window_s`` of motion).
 """
 
 from __future__ import annotations
@@ -36,7 +38,14 @@ class LocalMapParams:
     turn_rad : float
         *SPEC*: a full turn, 2 pi; scans older than the last turn of this size are left out.
     motion_window_s : float
-        *SPEC*: scans older than this much time spent moving are left out (2 s).
+        *SPEC*: scans older than this much time spent moving are left out (2 s) ...
+    near_m : float
+        ... unless they were taken within this distance of the robot's current position
+        (0.75 m: half a 1.5 m cell). So the last turn stays in the local map while the
+        team drives on through the turn's cell, and a robot driving sees the last
+        0.75 m of its path (5 s at 0.15 m/s), not only 2 s (0.3 m), of the walls.
+        SPEC's "last 2 s of motion" is kept as the least; the distance is this package's
+        choice, measured in the README's Perception section.
     max_window_s : float
         No scan older than this is kept, moving or not (20 s; a 360-degree turn at
         45 deg/s takes 8 s).
@@ -52,6 +61,7 @@ class LocalMapParams:
 
     turn_rad: float = 2.0 * math.pi
     motion_window_s: float = 2.0
+    near_m: float = 0.75
     max_window_s: float = 20.0
     still_speed_m_s: float = 0.01
 
@@ -115,8 +125,9 @@ def _window_start(scans: Sequence[Scan], params: LocalMapParams) -> int:
     turned_back = np.abs(heading[-1] - heading)
     # a scan is kept if the full turn was not yet completed by the scans after it
     turned_after = np.concatenate([turned_back[1:], [0.0]])
+    near = np.hypot(*(xy - xy[-1]).T) <= params.near_m + 1e-9
     keep = (
-        (motion_back <= params.motion_window_s + 1e-9)
+        ((motion_back <= params.motion_window_s + 1e-9) | near)
         & (turned_after < params.turn_rad - 1e-9)
         & (times[-1] - times <= params.max_window_s + 1e-9)
     )

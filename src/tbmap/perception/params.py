@@ -60,6 +60,13 @@ class PerceptionParams:
         A segment that continues a corner's leg across a gap of at most this (a sector
         a teammate occludes, a dropout) is part of that leg, not a wall (1.1 m: a teammate
         0.4 m away hides about 0.75 m of a wall 0.95 m away; an opening is a 1.5 m cell).
+    wall_foot_margin_m : float
+        A wall is labelled only when the foot of the perpendicular from the robot lies
+        on the segment or at most this beyond an end (0.3 m). The pattern's own walls
+        run beside the robot; a stub seen obliquely is the leg of a concave corner whose
+        other leg a teammate hid, or the end of the corridor wall the team came from.
+        Measured on the shipped scenarios, noise-free, 2 robots: 0.0-0.3 m all give the
+        same accuracy, 0.6 m lets the stubs back in (README, Perception).
     max_axis_deviation_rad : float
         *SPEC*: segments more than this off the (building) axes are dropped (20 degrees).
     corner_angle_tol_rad : float
@@ -92,6 +99,7 @@ class PerceptionParams:
     min_points: int = 8
     duplicate_dist_m: float = 0.2
     leg_gap_m: float = 1.1
+    wall_foot_margin_m: float = 0.3
     max_axis_deviation_rad: float = math.radians(20.0)
     corner_angle_tol_rad: float = math.radians(20.0)
     corner_dist_m: float = 0.25
