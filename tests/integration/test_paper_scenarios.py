@@ -14,14 +14,16 @@ SCENARIOS = Path(__file__).resolve().parents[2] / "scenarios"
 # Oriented accuracy over scored steps (SPEC section 11), measured noise-free with 2 robots
 # (`tbmap run scenarios/NAME.toml --no-noise --out DIR`, summary.json). The target
 # is 0.95; these are the figures reached, less a margin of 0.02 (about one scored step):
-# paper-1 0.845 (60 of 71 steps), paper-2 0.824 (28 of 34), paper-3 0.877 (50 of 57).
-# What is still lost: the 3-5 steps in which the team has driven into a junction, L-turn
-# or dead-end cell but has not turned yet (its five rays show only the corridor it came
-# from), and the first extraction of a turn (1 s, 45 degrees of the turn seen).
+# paper-1 0.930 (66 of 71 steps), paper-2 0.824 (28 of 34), paper-3 0.930 (53 of 57);
+# they were 0.761, 0.500 and 0.789 before the accuracy work. What is still lost: the 2-6
+# steps in which the team has driven into a junction, L-turn or dead-end cell but has not
+# turned yet (its five rays show only the corridor it came from; the crossing, with no
+# wall ahead, is entered 0.75 m before the turn), and the first extraction of a turn
+# (1 s: 45 degrees of the turn seen).
 MEASURED = {
-    "paper-1-corridor-t-deadend": 0.845,
+    "paper-1-corridor-t-deadend": 0.930,
     "paper-2-crossing": 0.824,
-    "paper-3-l-turn": 0.877,
+    "paper-3-l-turn": 0.930,
 }
 MARGIN = 0.02
 
@@ -62,10 +64,11 @@ def test_type_estimate_is_ambiguous_in_corridors(paper_run: RunResult) -> None:
 
 
 def test_type_estimate_in_the_dead_end_is_never_wrong(paper_run: RunResult) -> None:
-    # Paper, Fig. 6: a convex corner supports {L, D}. Here both robots see both corners of
-    # the dead-end for most of the turn at its centre, so step 1 decides D there; it is
-    # ambiguous ({L, D}) while a robot has seen one corner only (measured: 1 of the 9
-    # right dead-end steps of paper-1). It never picks L.
+    # Paper, Fig. 6: a convex corner supports {L, D}, and step 1 stays ambiguous in the
+    # dead-end. Here it does not: turning inside the dead-end, each robot sees both of its
+    # convex corners (two adjacent convex corners support D alone), so step 1 decides D
+    # on every right dead-end step (measured: 12 of 12 in paper-1, noise-free). Asserted:
+    # step 1 is D or {L, D}, never L and never wrong.
     dead_end = [
         r for r in paper_run.records if r.kind == "scored" and r.truth and r.truth[0] == "D"
     ]
@@ -73,9 +76,7 @@ def test_type_estimate_in_the_dead_end_is_never_wrong(paper_run: RunResult) -> N
         assert not dead_end
         return
     right = [r for r in dead_end if r.estimate_two_step == r.truth]
-    assert len(right) >= 8
+    assert len(right) >= 10
     for record in right:
         assert record.two_step is not None
-        top = set(record.two_step.types.top)
-        assert top in ({"D"}, {"L", "D"})
-    assert any(set(r.two_step.types.top) == {"L", "D"} for r in right if r.two_step)
+        assert set(record.two_step.types.top) in ({"D"}, {"L", "D"})

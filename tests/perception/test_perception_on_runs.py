@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import warnings
 from collections import Counter
 from pathlib import Path
@@ -21,6 +22,11 @@ def _turn_results(*, noise: bool = True) -> list[tuple[str, frozenset[str], froz
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")  # a scenario may warn about its own map
             scenario = load_scenario(path)
+        # measured with the team turning near each cell's centre (the wall ahead sensed
+        # from 0.8 m), where one robot sees most of its cell; the default 1.3 m turns it
+        # 0.2 m into a dead-end or L-turn, and the team's union of views is what counts
+        robots = dataclasses.replace(scenario.robots, obstacle_ahead_m=0.8)
+        scenario = dataclasses.replace(scenario, robots=robots)
         for seed in SEEDS:
             run = run_simulation(scenario, seed=seed, noise=noise)
             for _, stop in run.turns():

@@ -87,10 +87,11 @@ def test_turn_rule_fires_at_the_dead_end(paper1_run: SimulationRun) -> None:
     assert paper1_run.truth[triggers[-1]] == "D:W"
     assert triggers[-1] == last - 1
     centre = scenario.grid.cell_centre(5, 8)
-    assert abs(paper1_run.centroid_m[last, 0] - centre[0]) < 0.2
-    # Stopped when the wall ahead (x = 13.5) came within about 0.8 m of the robots (the
+    # Inside the cell (x >= 12), short of its centre: the wall is sensed from 1.3 m.
+    assert centre[0] - 0.75 <= paper1_run.centroid_m[last, 0] < centre[0] - 0.4
+    # Stopped when the wall ahead (x = 13.5) came within about 1.3 m of the robots (the
     # median of noisy readings; the team stops at the end of that cycle).
-    assert 0.7 <= 13.5 - paper1_run.centroid_m[last, 0] <= 0.85
+    assert 1.2 <= 13.5 - paper1_run.centroid_m[last, 0] <= 1.35
     # The scan lasts 8 s (360 degrees at 45 deg/s): 40 cycles, every robot turning.
     assert np.all(paper1_run.mode[last : last + 40] == 2)
     headings = paper1_run.true_pose[last : last + 40, :, 0, 2].reshape(-1)

@@ -6,7 +6,8 @@ motion follows :func:`~tbmap.sim.motion.plan_motion`; the turn rule inserts 360-
 scans:
 
 - *obstacle ahead*: a non-occluded ray within 20 degrees of the direction of travel
-  whose median reading over the cycle is below ``obstacle_ahead_m`` stops the team at
+  whose median reading over the cycle, plus the robot's place ahead of the formation's
+  centroid, is below ``obstacle_ahead_m`` stops the team at
   the end of the cycle;
 - *lateral discontinuity*: a non-occluded ray within 20 degrees of either side whose
   cycle median (no return counted as ``max_range_m``) jumps up by more than
@@ -443,6 +444,8 @@ class _Engine:
         """Per cycle: obstacle ahead (m,), lateral medians (m, N, K) and their usability."""
         clear = ~occluded.any(axis=1)  # (m, N, K)
         ahead = np.median(np.where(valid, ranges, np.inf), axis=1)
+        # measured from the formation's centroid, so a team in ranks stops where a line does
+        ahead = ahead + self.offsets[None, :, 0, None]
         obstacle = (self.forward & clear & (ahead < self.robots.obstacle_ahead_m)).any(axis=(1, 2))
         side = np.median(np.where(valid, ranges, self.sensor.max_range_m), axis=1)
         return np.asarray(obstacle), np.asarray(side, dtype=float), self.lateral & clear
