@@ -234,6 +234,33 @@ def _add_patterns_commands(sub: argparse._SubParsersAction[argparse.ArgumentPars
 # --- network and logs (tbmap.net, tbmap.io) ---------------------------------------------
 
 
+def _cmd_convert(args: argparse.Namespace) -> int:
+    from tbmap.io import read_carmen, write_rosbag
+
+    log = read_carmen(args.log, max_range_m=args.max_range_m)
+    count = write_rosbag(args.out, log.scans, storage=args.storage, range_max_m=args.max_range_m)
+    print(log.report.summary())
+    print(f"wrote {count} scans (LaserScan /scan, Odometry /odom, {args.storage}) to {args.out}")
+    return 0
+
+
+def _add_io_commands(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    from tbmap.io import DEFAULT_MAX_RANGE_M
+
+    convert = sub.add_parser("convert", help="convert a CARMEN log to a ROS 2 bag")
+    convert.add_argument("log", metavar="LOG", help="CARMEN log, plain or gzip")
+    convert.add_argument("--to", choices=["rosbag"], required=True, help="output format")
+    convert.add_argument("out", metavar="OUT", help="bag directory to create")
+    convert.add_argument("--storage", choices=["sqlite3", "mcap"], default="sqlite3")
+    convert.add_argument(
+        "--max-range-m",
+        type=float,
+        default=DEFAULT_MAX_RANGE_M,
+        help="readings at or beyond it are no return",
+    )
+    convert.set_defaults(handler=_cmd_convert)
+
+
 # --- the parser --------------------------------------------------------------------------
 
 
@@ -257,6 +284,7 @@ def build_parser() -> argparse.ArgumentParser:
     # fusion
     # experiments
     # network and logs
+    _add_io_commands(sub)
     return parser
 
 

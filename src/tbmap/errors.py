@@ -8,6 +8,7 @@ exception that fits (``ValueError`` for bad values), so callers can catch either
 from __future__ import annotations
 
 __all__ = [
+    "DependencyError",
     "EvidenceError",
     "FrameMismatchError",
     "InvalidFrameError",
@@ -59,3 +60,7 @@ class MessageError(TbmapError, ValueError):
 
 class EvidenceError(TbmapError, ValueError):
     """Bad evidence parameters (eta, zeta, quality) or observations that cannot be read."""
+
+
+class DependencyError(TbmapError, ImportError):
+    """An optional dependency (an extra such as ``ros``) that a feature needs is missing."""
