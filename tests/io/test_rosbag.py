@@ -233,3 +233,21 @@ def test_convert_command_writes_a_bag_of_the_log(
     assert main(["convert", str(head), "--to", "rosbag", str(out)]) == 2
     assert "exists" in capsys.readouterr().err
     assert main(["convert", str(tmp_path / "nope.log"), "--to", "rosbag", str(out)]) == 2
+
+
+def test_read_log_guesses_the_format(tmp_path: Path, intel_log: Path) -> None:
+    from tbmap.io import guess_format, read_log
+
+    write_rosbag(tmp_path / "bag", float32_exact_scans())
+    assert guess_format(tmp_path / "bag") == "rosbag"
+    assert guess_format(intel_log) == "carmen"
+    bag = read_log(tmp_path / "bag")
+    assert (bag.format, len(bag.scans)) == ("rosbag", 6)
+    assert "6 scans on /scan" in bag.report
+    log = read_log(intel_log, max_range_m=10.0)
+    assert log.format == "carmen"
+    assert len(log.scans) == 910
+    with pytest.raises(ScanError, match="format"):
+        read_log(intel_log, format="bag")  # type: ignore[arg-type]
+    with pytest.raises(ScanError):
+        read_log(intel_log, format="rosbag")  # a file that is not a bag

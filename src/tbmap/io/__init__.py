@@ -18,6 +18,7 @@ from tbmap.io.carmen import (
     parse_carmen,
     read_carmen,
 )
+from tbmap.io.logs import LogFormat, LogScans, guess_format, read_log
 from tbmap.io.rosbag import RosbagLog, RosbagReport, read_rosbag, write_rosbag
 from tbmap.io.sensors import (
     IR_ANGLES_RAD,
@@ -34,6 +35,8 @@ __all__ = [
     "CarmenLog",
     "CarmenReport",
     "IrParams",
+    "LogFormat",
+    "LogScans",
     "MalformedLine",
     "Odometry",
     "RosbagLog",
@@ -41,8 +44,10 @@ __all__ = [
     "carmen_beam_angles",
     "emulate_ir5",
     "emulate_laser",
+    "guess_format",
     "parse_carmen",
     "read_carmen",
+    "read_log",
     "read_rosbag",
     "sector_bounds",
     "virtual_team",
