@@ -195,7 +195,8 @@ def emulate_laser(
     if sector_rad is not None:
         low, high = sector_rad
         keep = angles >= low - _BOUND_TOL_RAD
-        if high >= float(angles.max()) if angles.size else True:
+        last_sector = angles.size == 0 or high >= float(angles.max())
+        if last_sector:  # the leftmost sector keeps the scan's last beam
             keep &= angles <= high + _BOUND_TOL_RAD
         else:
             keep &= angles < high - _BOUND_TOL_RAD
