@@ -8,14 +8,23 @@ never a traceback.
 from __future__ import annotations
 
 import argparse
+import json
 import logging
 import sys
 from collections.abc import Callable, Sequence
 from pathlib import Path
+from typing import Any
 
 from tbmap import __version__
-from tbmap.belief import MassFunction, conjunctive
-from tbmap.errors import ScenarioError, TbmapError
+from tbmap.belief import (
+    MassFunction,
+    cautious,
+    conjunctive,
+    dempster,
+    disjunctive,
+    pignistic,
+)
+from tbmap.errors import InvalidMassError, ScenarioError, TbmapError, TotalConflictError
 
 __all__ = ["build_parser", "main"]
 
@@ -26,29 +35,124 @@ Handler = Callable[[argparse.Namespace], int]
 
 # --- belief (tbmap.belief) -------------------------------------------------------------
 
+_RULES: dict[str, Callable[..., MassFunction]] = {
+    "conjunctive": conjunctive,
+    "dempster": dempster,
+    "disjunctive": disjunctive,
+}
+
 
 def _read_mass_file(path: str) -> MassFunction:
-    text = sys.stdin.read() if path == "-" else Path(path).read_text(encoding="utf-8")
+    where = "standard input" if path == "-" else path
+    try:
+        text = sys.stdin.read() if path == "-" else Path(path).read_text(encoding="utf-8")
+    except UnicodeDecodeError as exc:
+        msg = f"{where}: not UTF-8 text ({exc.reason})"
+        raise InvalidMassError(msg) from exc
     try:
         return MassFunction.from_json(text)
     except TbmapError as exc:
-        where = "standard input" if path == "-" else path
         msg = f"{where}: {exc}"
         raise type(exc)(msg) from exc
 
 
+def _mass_json(m: MassFunction) -> str:
+    """The JSON of ``m``, one focal set a line."""
+    data = m.to_json_dict()
+    entries = ",\n".join(f"    {json.dumps(entry)}" for entry in data["masses"])
+    return f'{{\n  "frame": {json.dumps(data["frame"])},\n  "masses": [\n{entries}\n  ]\n}}'
+
+
 def _cmd_combine(args: argparse.Namespace) -> int:
     masses = [_read_mass_file(path) for path in args.files]
-    rules = {"conjunctive": conjunctive}
-    print(rules[args.rule](*masses).to_json(indent=2))
+    print(_mass_json(_RULES[args.rule](*masses)))
+    return 0
+
+
+def _cmd_pignistic(args: argparse.Namespace) -> int:
+    m = _read_mass_file(args.file)
+    print(json.dumps(pignistic(m), indent=2))
+    return 0
+
+
+_EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
+
+# The demo's cases: a title, a rule and the example files it combines.
+_DEMO_CASES: tuple[tuple[str, str, tuple[str, ...]], ...] = (
+    ("two robots: wall + corner", "conjunctive", ("robot1_wall", "robot2_corner_wall")),
+    ("paper Fig. 10: wrong convex corner", "conjunctive", ("robot1_concave", "robot2_convex")),
+    ("paper Fig. 11: with m(P) > 0", "conjunctive", ("robot1_concave", "robot2_convex_open")),
+    ("textbook a,b,c,d", "conjunctive", ("abcd_m1", "abcd_m2")),
+    ("textbook a,b,c,d", "dempster", ("abcd_m1", "abcd_m2")),
+    ("textbook a,b,c,d", "disjunctive", ("abcd_m1", "abcd_m2")),
+    ("two classes, three sources", "conjunctive", ("classes_m1", "classes_m2", "classes_m3")),
+    ("Zadeh's two doctors", "conjunctive", ("zadeh_doctor1", "zadeh_doctor2")),
+    ("Zadeh's two doctors", "dempster", ("zadeh_doctor1", "zadeh_doctor2")),
+    ("Denoeux 2008", "cautious", ("cautious_m1", "cautious_m2")),
+)
+
+
+def _belief_demo(examples: Path) -> str:
+    """Combine the bundled example assignments; return the table of results as text."""
+    rules: dict[str, Callable[..., MassFunction]] = {**_RULES, "cautious": cautious}
+    header = ("case", "rule", "conflict", "largest focal sets", "BetP decision")
+    rows = [header]
+    for title, rule, names in _DEMO_CASES:
+        masses = [_read_mass_file(str(examples / f"{name}.json")) for name in names]
+        result = rules[rule](*masses)
+        largest = sorted(result.focal.items(), key=lambda item: -item[1])
+        shown = " ".join(f"{result.frame.format(k)}={v:.4g}" for k, v in largest[:3] if k != 0)
+        try:
+            betp = pignistic(result)
+            best = max(betp, key=betp.__getitem__)
+            decision = f"{best} ({betp[best]:.3f})"
+        except TotalConflictError:
+            decision = "none (total conflict)"
+        rows.append((title, rule, f"{result.conflict:.4g}", shown, decision))
+    widths = [max(len(row[i]) for row in rows) for i in range(len(header))]
+    lines = [
+        "  ".join(cell.ljust(w) for cell, w in zip(row, widths, strict=True)).rstrip()
+        for row in rows
+    ]
+    lines.insert(1, "  ".join("-" * w for w in widths))
+    files = ", ".join(sorted(p.name for p in examples.glob("*.json")))
+    return "\n".join([f"Example assignments in {examples}: {files}", "", *lines, ""])
+
+
+def _cmd_examples(args: argparse.Namespace) -> int:
+    examples = Path(args.examples)
+    if not examples.is_dir():
+        msg = f"the examples folder {examples} does not exist (give one with --examples)"
+        raise InvalidMassError(msg)
+    print(_belief_demo(examples), end="")
     return 0
 
 
 def _add_belief_commands(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
-    combine = sub.add_parser("combine", help="combine mass functions given as JSON files")
+    combine = sub.add_parser(
+        "combine",
+        help="combine mass functions given as JSON files",
+        description="Combine mass functions (JSON files, - for standard input) and print "
+        'the result as JSON: {"frame": [...], "masses": [{"set": [...], "mass": x}]}.',
+    )
     combine.add_argument("files", nargs="+", metavar="FILE", help="JSON file, - for stdin")
-    combine.add_argument("--rule", choices=["conjunctive"], default="conjunctive")
+    combine.add_argument(
+        "--rule",
+        choices=sorted(_RULES),
+        default="conjunctive",
+        help="conjunctive (TBM, unnormalised; default), dempster (normalised), disjunctive",
+    )
     combine.set_defaults(handler=_cmd_combine)
+    betp = sub.add_parser("pignistic", help="print the pignistic probability of a mass function")
+    betp.add_argument("file", metavar="FILE", help="JSON file, - for stdin")
+    betp.set_defaults(handler=_cmd_pignistic)
+    examples = sub.add_parser(
+        "examples", help="combine the bundled example assignments, print a table"
+    )
+    examples.add_argument(
+        "--examples", default=str(_EXAMPLES), metavar="DIR", help="folder of example JSON files"
+    )
+    examples.set_defaults(handler=_cmd_examples)
 
 
 # --- patterns and evidence (tbmap.patterns, tbmap.evidence) ----------------------------
@@ -293,10 +397,249 @@ def _add_sim_commands(sub: argparse._SubParsersAction[argparse.ArgumentParser]) 
 # --- perception (tbmap.perception) ------------------------------------------------------
 
 
+def _cmd_perceive(args: argparse.Namespace) -> int:
+    import json
+    import math
+
+    from tbmap.errors import PerceptionError
+    from tbmap.perception import LocalMapParams
+    from tbmap.perception.plotting import draw_local_map
+    from tbmap.sim import load_run
+
+    run = load_run(args.file)
+    if not 0 <= args.robot < run.robots:
+        msg = f"--robot must be in [0, {run.robots - 1}] for this run, got {args.robot}"
+        raise PerceptionError(msg)
+    first, last = float(run.sample_time_s.min()), float(run.sample_time_s.max())
+    at_s = last if args.at is None else float(args.at)
+    if not first <= at_s <= last + 1e-9:
+        msg = f"--at must be in [{first:g}, {last:g}] s for this run, got {at_s:g}"
+        raise PerceptionError(msg)
+    window = LocalMapParams()
+    scans = run.scans_of(args.robot, start_s=at_s - window.max_window_s - 1.0, stop_s=at_s + 1e-9)
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    stem = f"{Path(args.file).stem}-robot{args.robot}-t{at_s:.2f}"
+    local, extraction, _ = draw_local_map(
+        scans,
+        at_s=at_s,
+        robot=args.robot,
+        path=out / f"{stem}.png",
+        axis_offset_rad=math.radians(args.axis_offset_deg),
+        window=window,
+    )
+    cycle = run.cycle_at(local.time_s)
+    truth = str(run.truth[cycle]) or None
+    report = {
+        "file": str(args.file),
+        "robot": local.robot,
+        "time_s": local.time_s,
+        "window_start_s": local.start_s,
+        "points": int(local.points_m.shape[0]),
+        "truth": truth,
+        "labels": sorted(extraction.labels),
+        "quality": extraction.quality,
+        "elements": [
+            {"label": e.label, "position_m": e.position_m, "length_m": e.length_m}
+            for e in extraction.elements
+        ],
+        "segments": [
+            {"start_m": s.start_m, "end_m": s.end_m, "points": s.n_points, "rms_m": s.rms_m}
+            for s in extraction.segments
+        ],
+        "corners": [
+            {"label": c.label, "convex": c.convex, "vertex_m": c.vertex_m, "legs": c.legs}
+            for c in extraction.corners
+        ],
+    }
+    json_path = out / f"{stem}.json"
+    json_path.write_text(json.dumps(report, indent=2) + "\n", encoding="utf-8")
+    labels = ", ".join(sorted(extraction.labels)) or "no labels"
+    print(
+        f"robot {local.robot} at t = {local.time_s:.2f} s (window from {local.start_s:.2f} s, "
+        f"{local.points_m.shape[0]} points; truth {truth or '-'}): {labels}, "
+        f"quality {extraction.quality:.2f}"
+    )
+    print(f"wrote {out / f'{stem}.png'}")
+    print(f"wrote {json_path}")
+    return 0
+
+
+def _add_perception_commands(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    perceive = sub.add_parser(
+        "perceive",
+        help="draw one robot's local map at a time of a saved run, with what perception found",
+    )
+    perceive.add_argument("file", metavar="FILE", help="simulation run (.npz) from simulate")
+    perceive.add_argument(
+        "--robot", type=int, default=0, metavar="K", help="robot index, from 0 (default 0)"
+    )
+    perceive.add_argument(
+        "--at", type=float, metavar="T", help="time in seconds (default: the run's end)"
+    )
+    perceive.add_argument("--out", metavar="DIR", required=True, help="output directory")
+    perceive.add_argument(
+        "--axis-offset-deg",
+        type=float,
+        default=0.0,
+        metavar="DEG",
+        help="building axes counter-clockwise from the compass's (default 0)",
+    )
+    perceive.set_defaults(handler=_cmd_perceive)
+
+
 # --- fusion (tbmap.fusion) --------------------------------------------------------------
 
 
 # --- experiments (tbmap.experiments, tbmap.topomap) -------------------------------------
+
+
+def _progress_bar(total_label: str) -> tuple[Callable[[int, int], None], Callable[[], None]]:
+    """Return (update, close) for a tqdm bar that appears only for runs over a second."""
+    from tqdm import tqdm
+
+    bar: list[Any] = []
+
+    def update(done: int, total: int) -> None:
+        if not bar:
+            bar.append(
+                tqdm(
+                    total=total, desc=total_label, unit="step", delay=1.0, leave=False, disable=None
+                )
+            )
+        bar[0].n = done
+        bar[0].refresh() if done == total else bar[0].update(0)
+
+    def close() -> None:
+        if bar:
+            bar[0].close()
+
+    return update, close
+
+
+def _cmd_run(args: argparse.Namespace) -> int:
+    from tbmap.experiments import format_table, run_scenario, write_run
+    from tbmap.sim import load_scenario
+
+    scenario = load_scenario(args.scenario)
+    update, close = _progress_bar(scenario.name)
+    try:
+        result = run_scenario(
+            scenario,
+            robots=args.robots,
+            seed=args.seed,
+            noise=not args.no_noise,
+            strategy=args.strategy,
+            period_s=args.period,
+            progress=update,
+        )
+    finally:
+        close()
+    paths = write_run(result, args.out, plots=not args.no_plots)
+    print(format_table([result.summary()]))
+    print(f"wrote {', '.join(sorted(p.name for p in paths.values()))} to {args.out}")
+    return 0
+
+
+def _cmd_demo(args: argparse.Namespace) -> int:
+    from tbmap.experiments import DEMO_SCENARIOS, format_table, run_demo
+    from tbmap.sim import Scenario, load_scenario
+
+    folder = Path(args.scenarios)
+    names = args.only or list(DEMO_SCENARIOS)
+    scenarios = [load_scenario(folder / f"{name}.toml") for name in names]
+    closers: list[Callable[[], None]] = []
+
+    def on_run(scenario: Scenario, robots: int) -> Callable[[int, int], None]:
+        for close in closers:
+            close()
+        update, close = _progress_bar(f"{scenario.name}, {robots} robot(s)")
+        closers.append(close)
+        return update
+
+    try:
+        rows = run_demo(
+            scenarios,
+            args.out,
+            teams=args.teams,
+            seed=args.seed,
+            noise=not args.no_noise,
+            on_run=on_run,
+        )
+    finally:
+        for close in closers:
+            close()
+    print(format_table([row.summary for row in rows]))
+    print(f"report: {Path(args.out) / 'report.md'}")
+    return 0
+
+
+def _positive_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        value = 0
+    if value < 1:
+        msg = f"expected a positive whole number, got {text!r}"
+        raise argparse.ArgumentTypeError(msg)
+    return value
+
+
+def _positive_float(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        value = -1.0
+    if not value > 0.0 or value == float("inf"):
+        msg = f"expected a positive number, got {text!r}"
+        raise argparse.ArgumentTypeError(msg)
+    return value
+
+
+def _team_sizes(text: str) -> list[int]:
+    return [_positive_int(part) for part in text.split(",") if part.strip()]
+
+
+def _add_experiments_commands(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    run = sub.add_parser(
+        "run", help="drive a team through a scenario: perceive, assign, fuse, decide, map"
+    )
+    run.add_argument("scenario", metavar="SCENARIO.toml")
+    run.add_argument("--robots", type=_positive_int, help="team size (default: the scenario's)")
+    run.add_argument("--seed", type=int, default=0, help="root of every random draw (0)")
+    run.add_argument("--no-noise", action="store_true", help="exact sensors, compass, odometry")
+    run.add_argument(
+        "--strategy",
+        choices=["broadcast", "flooding", "consensus"],
+        help="fusion strategy (default: the scenario's, else broadcast)",
+    )
+    run.add_argument(
+        "--period",
+        type=_positive_float,
+        default=1.0,
+        metavar="S",
+        help="extraction period, seconds (1)",
+    )
+    run.add_argument("--no-plots", action="store_true", help="skip timeline.png and map.png")
+    run.add_argument("--out", required=True, metavar="DIR")
+    run.set_defaults(handler=_cmd_run)
+    demo = sub.add_parser(
+        "demo", help="the paper's scenarios and the office loop, a team and a single robot"
+    )
+    demo.add_argument("--out", default="out/demo", metavar="DIR", help="(out/demo)")
+    demo.add_argument(
+        "--scenarios",
+        default="scenarios",
+        metavar="DIR",
+        help="folder of the shipped scenarios (scenarios)",
+    )
+    demo.add_argument("--only", nargs="+", metavar="NAME", help="run only these scenarios")
+    demo.add_argument(
+        "--teams", type=_team_sizes, default=[2, 1], metavar="N,N", help="team sizes to run (2,1)"
+    )
+    demo.add_argument("--seed", type=int, default=0)
+    demo.add_argument("--no-noise", action="store_true")
+    demo.set_defaults(handler=_cmd_demo)
 
 
 # --- network and logs (tbmap.net, tbmap.io) ---------------------------------------------
@@ -350,8 +693,10 @@ def build_parser() -> argparse.ArgumentParser:
     # simulation
     _add_sim_commands(sub)
     # perception
+    _add_perception_commands(sub)
     # fusion
     # experiments
+    _add_experiments_commands(sub)
     # network and logs
     _add_io_commands(sub)
     return parser

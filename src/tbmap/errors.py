@@ -14,7 +14,9 @@ __all__ = [
     "InvalidFrameError",
     "InvalidMassError",
     "MessageError",
+    "NetworkError",
     "PatternError",
+    "PerceptionError",
     "ScanError",
     "ScenarioError",
     "TbmapError",
@@ -60,6 +62,14 @@ class MessageError(TbmapError, ValueError):
 
 class EvidenceError(TbmapError, ValueError):
     """Bad evidence parameters (eta, zeta, quality) or observations that cannot be read."""
+
+
+class PerceptionError(TbmapError, ValueError):
+    """Perception parameters out of range, or points and scans of the wrong shape."""
+
+
+class NetworkError(TbmapError, ValueError):
+    """A communication graph that does not fit the team, or a fusion run set up wrongly."""
 
 
 class DependencyError(TbmapError, ImportError):
