@@ -655,6 +655,58 @@ def _cmd_convert(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_replay(args: argparse.Namespace) -> int:
+    import json
+    import math
+
+    from tbmap.errors import ScanError
+    from tbmap.io import IrParams, read_log
+    from tbmap.io.drawing import draw_replay
+    from tbmap.io.replay import ReplayConfig, replay, scan_map_points
+
+    log = read_log(args.log, format=args.format, max_range_m=args.max_range_m)
+    logger.info("%s", log.report)
+    scans = list(log.scans)
+    if args.start_s is not None or args.duration_s is not None:
+        start = scans[0].time_s + (args.start_s or 0.0)
+        stop = start + (args.duration_s if args.duration_s is not None else math.inf)
+        scans = [scan for scan in scans if start <= scan.time_s < stop]
+    if args.max_scans is not None:
+        scans = scans[: args.max_scans]
+    if not scans:
+        msg = f"{args.log}: no scan in the chosen slice"
+        raise ScanError(msg)
+    config = ReplayConfig(
+        sensor=args.sensor,
+        n_robots=args.robots,
+        step_s=args.step_s,
+        laser_range_m=args.laser_range_m,
+        ir=IrParams(noise=args.ir_noise),
+        axis_offset_rad=None
+        if args.axis_offset_deg is None
+        else math.radians(args.axis_offset_deg),
+        seed=args.seed,
+    )
+    result = replay(scans, config=config, source=args.log, progress=not args.quiet)
+    out = Path(args.out)
+    result.write(out)
+    summary = result.summary()
+    summary["format"] = log.format
+    (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n", encoding="utf-8")
+    draw_replay(
+        result, scan_map_points(scans, max_range_m=20.0, max_points=300_000), out / "map.png"
+    )
+    shares = ", ".join(f"{k} {v:.1%}" for k, v in result.shares().items())
+    print(
+        f"{len(scans)} scans, {len(result.steps)} steps, building axis "
+        f"{summary['axis_offset_deg']:+.2f} deg, {summary['nodes']} places, "
+        f"{result.scans_per_s:.0f} scans/s"
+    )
+    print(f"two-step estimates: {shares}")
+    print(f"wrote {out / 'steps.csv'}, summary.json, map.json, map.graphml, map.png")
+    return 0
+
+
 def _add_io_commands(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     from tbmap.io import DEFAULT_MAX_RANGE_M
 
@@ -670,6 +722,41 @@ def _add_io_commands(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -
         help="readings at or beyond it are no return",
     )
     convert.set_defaults(handler=_cmd_convert)
+    play = sub.add_parser(
+        "replay", help="replay a CARMEN log or ROS 2 bag through the pipeline with a virtual team"
+    )
+    play.add_argument("log", metavar="LOG", help="CARMEN log (plain or gzip) or ROS 2 bag")
+    play.add_argument(
+        "--format",
+        choices=["carmen", "rosbag"],
+        default=None,
+        help="default: rosbag for a directory, .db3 or .mcap, else carmen",
+    )
+    play.add_argument("--sensor", choices=["laser", "ir5"], default="laser")
+    play.add_argument("--robots", type=int, default=2, help="virtual robots (sectors)")
+    play.add_argument("--out", required=True, metavar="DIR", help="output directory")
+    play.add_argument("--step-s", type=float, default=1.0, help="log time between steps")
+    play.add_argument(
+        "--laser-range-m", type=float, default=3.0, help="range limit of the laser sensor"
+    )
+    play.add_argument("--ir-noise", action="store_true", help="add the infrared noise model")
+    play.add_argument(
+        "--axis-offset-deg",
+        type=float,
+        default=None,
+        help="building-axis offset; default: estimated from the log",
+    )
+    play.add_argument("--start-s", type=float, default=None, help="skip this much log time")
+    play.add_argument("--duration-s", type=float, default=None, help="replay this much")
+    play.add_argument("--max-scans", type=int, default=None, help="replay at most this many")
+    play.add_argument(
+        "--max-range-m",
+        type=float,
+        default=DEFAULT_MAX_RANGE_M,
+        help="CARMEN readings at or beyond it are no return",
+    )
+    play.add_argument("--seed", type=int, default=0, help="seed of the infrared noise")
+    play.set_defaults(handler=_cmd_replay)
 
 
 # --- the parser --------------------------------------------------------------------------
