@@ -55,7 +55,7 @@ def test_building_axis_agrees_with_an_independent_estimate(
         offset = estimate_building_axis(scans)
         assert -math.pi / 4 <= offset < math.pi / 4
         assert abs(math.degrees(offset - wall_direction_offset(scans))) < 1.5
-    # the two buildings lean opposite ways in their logs' frames (about +2.5 and -4.5 deg)
+    # the two buildings lean opposite ways in their logs' frames (about +3 and -4 degrees)
     assert estimate_building_axis(intel_scans) > 0.0 > estimate_building_axis(freiburg)
 
 
