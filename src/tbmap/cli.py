@@ -686,6 +686,7 @@ def _cmd_replay(args: argparse.Namespace) -> int:
         if args.axis_offset_deg is None
         else math.radians(args.axis_offset_deg),
         seed=args.seed,
+        fusion=args.fusion,
     )
     result = replay(scans, config=config, source=args.log, progress=not args.quiet)
     out = Path(args.out)
@@ -756,6 +757,12 @@ def _add_io_commands(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -
         help="CARMEN readings at or beyond it are no return",
     )
     play.add_argument("--seed", type=int, default=0, help="seed of the infrared noise")
+    play.add_argument(
+        "--fusion",
+        choices=["conjunctive", "broadcast"],
+        default="conjunctive",
+        help="combine directly, or broadcast over a radio graph (bytes counted; slower)",
+    )
     play.set_defaults(handler=_cmd_replay)
 
 

@@ -197,3 +197,21 @@ def test_replay_command_reads_bags_and_reports_mistakes(
     assert "no scan in the chosen slice" in capsys.readouterr().err
     assert main(["replay", str(tmp_path / "missing.log"), "--out", str(out)]) == 2
     assert main(["replay", str(intel_log), "--out", str(out), "--robots", "0"]) == 2
+
+
+def test_broadcast_over_the_radio_gives_the_conjunctive_result(
+    intel_scans: tuple[Scan, ...],
+) -> None:
+    scans = intel_scans[:25]
+    direct = replay(scans, config=ReplayConfig(axis_offset_rad=0.05))
+    radio = replay(scans, config=ReplayConfig(axis_offset_rad=0.05, fusion="broadcast"))
+    assert [s.joint for s in radio.steps] == [s.joint for s in direct.steps]
+    assert [s.two_step for s in radio.steps] == [s.two_step for s in direct.steps]
+    assert np.allclose(
+        [s.two_step_conflict for s in radio.steps], [s.two_step_conflict for s in direct.steps]
+    )
+    assert all(s.bytes_sent > 0 for s in radio.steps)
+    assert all(s.bytes_sent == 0 for s in direct.steps)
+    assert radio.summary()["bytes_per_step"] > 0
+    with pytest.raises(ScanError, match="fusion"):
+        ReplayConfig(fusion="zigbee")  # type: ignore[arg-type]

@@ -6,11 +6,14 @@ At each *step* — the first scan at least ``step_s`` seconds of log time after 
 step (default 1 s; the corrected Intel log has a scan every ~3 s, so there every scan is
 a step) — each virtual robot builds its local map from its own sector's scans
 (:func:`tbmap.perception.build_local_map`, in the building's frame), extracts labelled
-walls and corners (:func:`tbmap.perception.extract`), and the team decides by the joint
-and the two-step procedures (:func:`tbmap.evidence.decide_joint`,
-:func:`tbmap.evidence.decide_two_step`: each robot's assignment, eq. 2-3, combined by the
-TBM conjunctive rule, eq. 4 — what a broadcast over a complete, lossless network gives
-every robot). The two-step oriented estimates make the places and the topological map
+walls and corners (:func:`tbmap.perception.extract`) and assigns its belief
+(:func:`tbmap.evidence.assign`, eq. 2-3, zeta from the extraction's quality); the team
+combines the assignments by the TBM conjunctive rule (eq. 4) — directly, or with
+``fusion="broadcast"`` over a complete, lossless radio graph (:func:`tbmap.fusion.fuse`,
+:func:`tbmap.fusion.fuse_two_step`), which gives every robot the same combination — and
+decides by the joint and the two-step procedures (:func:`tbmap.evidence.joint_decision`,
+:func:`tbmap.evidence.two_step_decision`; robot 0's decisions are reported). The two-step
+oriented estimates make the places and the topological map
 (:func:`tbmap.topomap.find_places`, :func:`tbmap.topomap.build_map`).
 
 The building's axes are estimated once from the log's own walls
@@ -32,12 +35,24 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any, Literal
 
+import networkx as nx
 import numpy as np
 from numpy.typing import NDArray
 from tqdm import tqdm
 
+from tbmap.belief import MassFunction
 from tbmap.errors import ScanError
-from tbmap.evidence import TeamDecision, decide_joint, decide_two_step
+from tbmap.evidence import (
+    TeamDecision,
+    assign,
+    assign_step_two,
+    candidate_types,
+    decide_joint,
+    decide_two_step,
+    joint_decision,
+    two_step_decision,
+)
+from tbmap.fusion import complete_graph, fuse, fuse_two_step
 from tbmap.io.sensors import IrParams, SensorName, virtual_team
 from tbmap.perception import (
     Extraction,
@@ -48,7 +63,7 @@ from tbmap.perception import (
     extract,
 )
 from tbmap.scan import Pose, Scan
-from tbmap.topomap import TopologicalMap, build_map, find_places
+from tbmap.topomap import TopologicalMap, build_map, find_places, pattern_type
 
 __all__ = [
     "ReplayConfig",
@@ -98,6 +113,12 @@ class ReplayConfig:
         The building-axis offset; default: estimated from the log.
     seed : int
         Seed of the infrared noise.
+    fusion : {"conjunctive", "broadcast"}
+        How the team combines: the conjunctive rule over all robots' assignments
+        (:func:`tbmap.evidence.decide_joint` / ``decide_two_step``), or
+        :func:`tbmap.fusion.fuse` broadcasting them over a complete, lossless radio graph
+        (the same result at every robot, with the bytes counted; several times slower,
+        as fusion also measures each round's error against the centralised result).
     """
 
     sensor: SensorName = "laser"
@@ -114,8 +135,12 @@ class ReplayConfig:
     merge_radius_m: float = 1.5
     axis_offset_rad: float | None = None
     seed: int = 0
+    fusion: Literal["conjunctive", "broadcast"] = "conjunctive"
 
     def __post_init__(self) -> None:
+        if self.fusion not in ("conjunctive", "broadcast"):
+            msg = f"fusion must be 'conjunctive' or 'broadcast', got {self.fusion!r}"
+            raise ScanError(msg)
         if self.sensor not in ("laser", "ir5"):
             msg = f"sensor must be 'laser' or 'ir5', got {self.sensor!r}"
             raise ScanError(msg)
@@ -159,6 +184,8 @@ class ReplayStep:
         The two-step procedure's type-level estimate (step 1).
     joint_conflict, two_step_conflict : float
         m(empty) of the joint combination, and of step 1's type-frame combination.
+    bytes_sent : int
+        Bytes the team broadcast for both procedures at this step.
     """
 
     index: int
@@ -172,6 +199,7 @@ class ReplayStep:
     types: str | None
     joint_conflict: float
     two_step_conflict: float
+    bytes_sent: int = 0
 
 
 @dataclass(frozen=True, slots=True)
@@ -216,6 +244,9 @@ class ReplayResult:
             "share_joint": self.shares("joint"),
             "share_types": self.shares("types"),
             "mean_conflict_two_step": float(np.mean(conflicts)) if conflicts else 0.0,
+            "bytes_per_step": float(np.mean([s.bytes_sent for s in self.steps]))
+            if self.steps
+            else 0.0,
             "places": len(self.topomap.places),
             "nodes": self.topomap.graph.number_of_nodes(),
             "edges": self.topomap.graph.number_of_edges(),
@@ -230,7 +261,7 @@ class ReplayResult:
         robots = range(self.config.n_robots)
         header = ["step", "scan", "time_s", "x_m", "y_m", "heading_rad"]
         header += [f"labels_r{k}" for k in robots] + [f"quality_r{k}" for k in robots]
-        header += ["joint", "joint_conflict", "two_step", "types", "two_step_conflict"]
+        header += ["joint", "joint_conflict", "two_step", "types", "two_step_conflict", "bytes"]
         with (out / "steps.csv").open("w", newline="", encoding="utf-8") as stream:
             writer = csv.writer(stream)
             writer.writerow(header)
@@ -250,6 +281,7 @@ class ReplayResult:
                         step.two_step or AMBIGUOUS,
                         step.types or AMBIGUOUS,
                         f"{step.two_step_conflict:.4f}",
+                        step.bytes_sent,
                     ]
                 )
         text = json.dumps(self.summary(), indent=2) + "\n"
@@ -327,12 +359,35 @@ def estimate_building_axis(
 
 
 def _team_decisions(
-    extractions: Sequence[Extraction], config: ReplayConfig
-) -> tuple[TeamDecision, TeamDecision]:
-    options: dict[str, Any] = {"eta": config.eta, "zeta": config.zeta}
+    extractions: Sequence[Extraction], graph: nx.Graph, config: ReplayConfig
+) -> tuple[TeamDecision, TeamDecision, int]:
+    """Assign, combine across the team, and decide jointly and in two steps.
+
+    Returns robot 0's joint and two-step decisions and the bytes the team sent.
+    """
+    params: dict[str, Any] = {"eta": config.eta, "zeta": config.zeta}
     if config.quality_zeta:
-        options["quality"] = "auto"
-    return decide_joint(extractions, **options), decide_two_step(extractions, **options)
+        params["quality"] = "auto"
+    if config.fusion == "conjunctive":
+        return decide_joint(extractions, **params), decide_two_step(extractions, **params), 0
+    oriented = [assign(e, frame="oriented", **params) for e in extractions]
+    types = [assign(e, frame="type", **params) for e in extractions]
+    fused = fuse(oriented, graph, strategy="broadcast")
+    joint = joint_decision(fused.per_robot[0])
+    candidates: dict[int, tuple[str, ...]] = {}
+
+    def step_two(robot: int, combined: MassFunction) -> MassFunction:
+        chosen = candidate_types(combined)
+        candidates[robot] = chosen
+        if not chosen:  # total conflict at step 1: nothing to orient; a vacuous stand-in
+            chosen = tuple(pattern_type(name) for name in combined.frame.elements)
+        return assign_step_two(extractions[robot], chosen, **params)
+
+    result = fuse_two_step(types, step_two, graph, strategy="broadcast")
+    two_step = two_step_decision(
+        result.first.per_robot[0], result.per_robot[0] if candidates.get(0) else None
+    )
+    return joint, two_step, int(fused.bytes_sent.sum()) + int(result.total_bytes)
 
 
 def replay(
@@ -383,6 +438,7 @@ def replay(
         np.random.default_rng(s) for s in np.random.SeedSequence(config.seed).spawn(config.n_robots)
     ]
     horizon_s = config.local_map.max_window_s
+    graph = complete_graph(config.n_robots)
     history: list[deque[Scan]] = [deque() for _ in range(config.n_robots)]
     steps: list[ReplayStep] = []
     next_step_s = -math.inf
@@ -414,7 +470,7 @@ def replay(
         for queue in history:
             local = build_local_map(list(queue), axis_offset_rad=offset, params=config.local_map)
             extractions.append(extract(local.points_m, params=config.perception))
-        joint, two_step = _team_decisions(extractions, config)
+        joint, two_step, sent = _team_decisions(extractions, graph, config)
         steps.append(
             ReplayStep(
                 index=len(steps),
@@ -428,6 +484,7 @@ def replay(
                 types=two_step.type_estimate,
                 joint_conflict=float(joint.conflict),
                 two_step_conflict=float(two_step.conflict),
+                bytes_sent=sent,
             )
         )
     bar.close()
