@@ -663,6 +663,7 @@ def _cmd_replay(args: argparse.Namespace) -> int:
     from tbmap.io import IrParams, read_log
     from tbmap.io.drawing import draw_replay
     from tbmap.io.replay import ReplayConfig, replay, scan_map_points
+    from tbmap.perception import LocalMapParams
 
     log = read_log(args.log, format=args.format, max_range_m=args.max_range_m)
     logger.info("%s", log.report)
@@ -687,6 +688,9 @@ def _cmd_replay(args: argparse.Namespace) -> int:
         else math.radians(args.axis_offset_deg),
         seed=args.seed,
         fusion=args.fusion,
+        local_map=LocalMapParams(
+            motion_window_s=args.window_s, max_window_s=max(20.0, args.window_s)
+        ),
     )
     result = replay(scans, config=config, source=args.log, progress=not args.quiet)
     out = Path(args.out)
@@ -741,6 +745,12 @@ def _add_io_commands(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -
         "--laser-range-m", type=float, default=3.0, help="range limit of the laser sensor"
     )
     play.add_argument("--ir-noise", action="store_true", help="add the infrared noise model")
+    play.add_argument(
+        "--window-s",
+        type=float,
+        default=2.0,
+        help="local map: the last this many seconds of motion (SPEC: 2 s)",
+    )
     play.add_argument(
         "--axis-offset-deg",
         type=float,

@@ -197,6 +197,11 @@ def test_replay_command_reads_bags_and_reports_mistakes(
     assert "no scan in the chosen slice" in capsys.readouterr().err
     assert main(["replay", str(tmp_path / "missing.log"), "--out", str(out)]) == 2
     assert main(["replay", str(intel_log), "--out", str(out), "--robots", "0"]) == 2
+    assert main(["replay", str(intel_log), "--out", str(out), "--window-s", "0"]) == 2
+    ir = ["-q", "replay", str(intel_log), "--out", str(out), "--sensor", "ir5"]
+    assert main([*ir, "--window-s", "12", "--ir-noise", "--max-scans", "30"]) == 0
+    summary = json.loads((out / "summary.json").read_text(encoding="utf-8"))
+    assert (summary["config"]["sensor"], summary["scans"]) == ("ir5", 30)
 
 
 def test_broadcast_over_the_radio_gives_the_conjunctive_result(
