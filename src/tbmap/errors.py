@@ -72,5 +72,9 @@ class NetworkError(TbmapError, ValueError):
     """A communication graph that does not fit the team, or a fusion run set up wrongly."""
 
 
+class SweepError(TbmapError, ValueError):
+    """A Monte-Carlo sweep set up wrongly: a bad ``--param``, team size, seed count or cluster."""
+
+
 class DependencyError(TbmapError, ImportError):
     """An optional dependency (an extra such as ``ros``) that a feature needs is missing."""
