@@ -865,9 +865,9 @@ def _add_io_commands(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -
     play.add_argument("--seed", type=int, default=0, help="seed of the infrared noise")
     play.add_argument(
         "--fusion",
-        choices=["conjunctive", "broadcast"],
-        default="conjunctive",
-        help="combine directly, or broadcast over a radio graph (bytes counted; slower)",
+        choices=["broadcast", "conjunctive"],
+        default="broadcast",
+        help="broadcast over a complete radio graph (bytes counted), or combine directly",
     )
     play.set_defaults(handler=_cmd_replay)
 

@@ -208,7 +208,7 @@ def test_broadcast_over_the_radio_gives_the_conjunctive_result(
     intel_scans: tuple[Scan, ...],
 ) -> None:
     scans = intel_scans[:25]
-    direct = replay(scans, config=ReplayConfig(axis_offset_rad=0.05))
+    direct = replay(scans, config=ReplayConfig(axis_offset_rad=0.05, fusion="conjunctive"))
     radio = replay(scans, config=ReplayConfig(axis_offset_rad=0.05, fusion="broadcast"))
     assert [s.joint for s in radio.steps] == [s.joint for s in direct.steps]
     assert [s.two_step for s in radio.steps] == [s.two_step for s in direct.steps]

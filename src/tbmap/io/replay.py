@@ -3,14 +3,14 @@
 One laser log becomes a team of ``n_robots`` virtual robots that share the log's pose and
 split the laser's field of view into complementary sectors (:func:`~tbmap.io.virtual_team`).
 At each *step* — the first scan at least ``step_s`` seconds of log time after the previous
-step (default 1 s; the corrected Intel log has a scan every ~3 s, so there every scan is
-a step) — each virtual robot builds its local map from its own sector's scans
+step (default 1 s; the corrected Intel log has a scan every few seconds, so there nearly
+every scan is a step) — each virtual robot builds its local map from its own sector's scans
 (:func:`tbmap.perception.build_local_map`, in the building's frame), extracts labelled
 walls and corners (:func:`tbmap.perception.extract`) and assigns its belief
 (:func:`tbmap.evidence.assign`, eq. 2-3, zeta from the extraction's quality); the team
-combines the assignments by the TBM conjunctive rule (eq. 4) — directly, or with
-``fusion="broadcast"`` over a complete, lossless radio graph (:func:`tbmap.fusion.fuse`,
-:func:`tbmap.fusion.fuse_two_step`), which gives every robot the same combination — and
+broadcasts the assignments over a complete, lossless radio graph
+(:func:`tbmap.fusion.fuse`, :func:`tbmap.fusion.fuse_two_step`; ``fusion="conjunctive"``
+applies the TBM conjunctive rule, eq. 4, directly: the same combination), and
 decides by the joint and the two-step procedures (:func:`tbmap.evidence.joint_decision`,
 :func:`tbmap.evidence.two_step_decision`; robot 0's decisions are reported). The two-step
 oriented estimates make the places and the topological map
@@ -113,12 +113,11 @@ class ReplayConfig:
         The building-axis offset; default: estimated from the log.
     seed : int
         Seed of the infrared noise.
-    fusion : {"conjunctive", "broadcast"}
-        How the team combines: the conjunctive rule over all robots' assignments
-        (:func:`tbmap.evidence.decide_joint` / ``decide_two_step``), or
-        :func:`tbmap.fusion.fuse` broadcasting them over a complete, lossless radio graph
-        (the same result at every robot, with the bytes counted; several times slower,
-        as fusion also measures each round's error against the centralised result).
+    fusion : {"broadcast", "conjunctive"}
+        How the team combines: :func:`tbmap.fusion.fuse` broadcasting the assignments
+        over a complete, lossless radio graph (default; the bytes are counted), or the
+        conjunctive rule applied directly (:func:`tbmap.evidence.decide_joint` /
+        ``decide_two_step``). Both give the same combination.
     """
 
     sensor: SensorName = "laser"
@@ -135,7 +134,7 @@ class ReplayConfig:
     merge_radius_m: float = 1.5
     axis_offset_rad: float | None = None
     seed: int = 0
-    fusion: Literal["conjunctive", "broadcast"] = "conjunctive"
+    fusion: Literal["conjunctive", "broadcast"] = "broadcast"
 
     def __post_init__(self) -> None:
         if self.fusion not in ("conjunctive", "broadcast"):
@@ -372,7 +371,7 @@ def _team_decisions(
         return decide_joint(extractions, **params), decide_two_step(extractions, **params), 0
     oriented = [assign(e, frame="oriented", **params) for e in extractions]
     types = [assign(e, frame="type", **params) for e in extractions]
-    fused = fuse(oriented, graph, strategy="broadcast")
+    fused = fuse(oriented, graph, strategy="broadcast", track_error=False)
     joint = joint_decision(fused.per_robot[0])
     candidates: dict[int, tuple[str, ...]] = {}
 
@@ -383,7 +382,7 @@ def _team_decisions(
             chosen = tuple(pattern_type(name) for name in combined.frame.elements)
         return assign_step_two(extractions[robot], chosen, **params)
 
-    result = fuse_two_step(types, step_two, graph, strategy="broadcast")
+    result = fuse_two_step(types, step_two, graph, strategy="broadcast", track_error=False)
     two_step = two_step_decision(
         result.first.per_robot[0], result.per_robot[0] if candidates.get(0) else None
     )
