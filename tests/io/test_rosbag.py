@@ -251,3 +251,34 @@ def test_read_log_guesses_the_format(tmp_path: Path, intel_log: Path) -> None:
         read_log(intel_log, format="bag")  # type: ignore[arg-type]
     with pytest.raises(ScanError):
         read_log(intel_log, format="rosbag")  # a file that is not a bag
+
+
+def test_a_bag_of_scans_alone_gives_the_origin_and_no_heading(tmp_path: Path) -> None:
+    typestore = get_typestore(Stores.ROS2_HUMBLE)
+    t = typestore.types
+    scan_type = "sensor_msgs/msg/LaserScan"
+    msg = t[scan_type](
+        header=t["std_msgs/msg/Header"](
+            stamp=t["builtin_interfaces/msg/Time"](sec=3, nanosec=0), frame_id="laser"
+        ),
+        angle_min=0.0,
+        angle_max=0.5,
+        angle_increment=0.5,
+        time_increment=0.0,
+        scan_time=0.0,
+        range_min=0.1,
+        range_max=5.0,
+        ranges=np.array([1.0, np.nan], dtype=np.float32),
+        intensities=np.zeros(0, dtype=np.float32),
+    )
+    with Writer(tmp_path / "bag", version=9) as writer:
+        connection = writer.add_connection("/scan", scan_type, typestore=typestore)
+        writer.write(connection, 3_000_000_000, typestore.serialize_cdr(msg, scan_type))
+    log = read_rosbag(tmp_path / "bag")
+    (scan,) = log.scans
+    assert (scan.pose.x_m, scan.pose.y_m, scan.pose.heading_rad) == (0.0, 0.0, 0.0)
+    assert log.report.heading_source == "none"
+    assert scan.valid.tolist() == [True, False]  # NaN: an invalid reading
+    assert log.report.invalid_readings == 1
+    with pytest.raises(ScanError, match="no nav_msgs/msg/Odometry topic"):
+        read_rosbag(tmp_path / "bag", heading="odometry")
