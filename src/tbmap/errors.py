@@ -76,5 +76,9 @@ class SweepError(TbmapError, ValueError):
     """A Monte-Carlo sweep set up wrongly: a bad ``--param``, team size, seed count or cluster."""
 
 
+class TeamKeyError(TbmapError, ValueError):
+    """No team key (neither ``--key-file`` nor ``TBMAP_TEAM_KEY``), or an unreadable one."""
+
+
 class DependencyError(TbmapError, ImportError):
     """An optional dependency (an extra such as ``ros``) that a feature needs is missing."""
