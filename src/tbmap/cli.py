@@ -1051,7 +1051,6 @@ def build_parser() -> argparse.ArgumentParser:
     _add_sweep_command(sub)
     # network and logs
     _add_net_commands(sub)
-
     _add_io_commands(sub)
     return parser
 
