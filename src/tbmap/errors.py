@@ -8,6 +8,7 @@ exception that fits (``ValueError`` for bad values), so callers can catch either
 from __future__ import annotations
 
 __all__ = [
+    "DependencyError",
     "EvidenceError",
     "FrameMismatchError",
     "InvalidFrameError",
@@ -77,3 +78,7 @@ class SweepError(TbmapError, ValueError):
 
 class TeamKeyError(TbmapError, ValueError):
     """No team key (neither ``--key-file`` nor ``TBMAP_TEAM_KEY``), or an unreadable one."""
+
+
+class DependencyError(TbmapError, ImportError):
+    """An optional dependency (an extra such as ``ros``) that a feature needs is missing."""
