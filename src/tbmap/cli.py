@@ -906,9 +906,11 @@ def _cmd_replay(args: argparse.Namespace) -> int:
     import json
     import math
 
+    import numpy as np
+
     from tbmap.errors import ScanError
+    from tbmap.experiments.plots import draw_scan_map
     from tbmap.io import IrParams, read_log
-    from tbmap.io.drawing import draw_replay
     from tbmap.io.replay import ReplayConfig, replay, scan_map_points
     from tbmap.perception import LocalMapParams
 
@@ -945,8 +947,14 @@ def _cmd_replay(args: argparse.Namespace) -> int:
     summary = result.summary()
     summary["format"] = log.format
     (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n", encoding="utf-8")
-    draw_replay(
-        result, scan_map_points(scans, max_range_m=20.0, max_points=300_000), out / "map.png"
+    graph = result.topomap.graph
+    draw_scan_map(
+        scan_map_points(scans, max_range_m=20.0, max_points=300_000),
+        np.array([(s.pose.x_m, s.pose.y_m) for s in result.steps]),
+        result.topomap,
+        out / "map.png",
+        title=f"{Path(args.log).name}: {graph.number_of_nodes()} places, building axis "
+        f"{math.degrees(result.axis_offset_rad):+.1f} deg",
     )
     shares = ", ".join(f"{k} {v:.1%}" for k, v in result.shares().items())
     print(

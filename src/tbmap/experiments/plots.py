@@ -14,6 +14,7 @@ from typing import Any
 import numpy as np
 from matplotlib.figure import Figure
 from matplotlib.patches import Circle, Rectangle
+from numpy.typing import NDArray
 
 from tbmap.experiments.runner import RunResult
 from tbmap.patterns import oriented_frame, type_frame
@@ -25,6 +26,7 @@ __all__ = [
     "draw_floor_plan",
     "draw_map",
     "draw_readings",
+    "draw_scan_map",
     "draw_scenario",
     "draw_timeline",
     "draw_topomap",
@@ -364,3 +366,56 @@ def draw_readings(run: SimulationRun, path: str | Path) -> Path:
     )
     axes.legend(loc="upper right", fontsize=7, markerscale=4)
     return _save(figure, path)
+
+
+def draw_scan_map(
+    points: NDArray[np.float64],
+    route_m: NDArray[np.float64],
+    topomap: TopologicalMap,
+    path: str | Path,
+    *,
+    title: str,
+    dpi: int = 110,
+) -> Path:
+    """Draw a map made of range readings, the path driven and the topological map over it.
+
+    For real logs, where there is no floor plan: the end-points are the map.
+
+    Parameters
+    ----------
+    points : ndarray, shape (N, 2), metres
+        The scans' end-points, in the log's frame.
+    route_m : ndarray, shape (T, 2), metres
+        The robot's positions at the steps, same frame.
+    topomap : TopologicalMap
+        Drawn as in :func:`draw_topomap`.
+    path : str or Path
+        Image file to write (its suffix chooses the format).
+    title : str
+        The figure's title.
+    """
+    points = np.asarray(points, dtype=np.float64).reshape(-1, 2)
+    route = np.asarray(route_m, dtype=np.float64).reshape(-1, 2)
+    # the view: where nearly all end-points are (a few stray readings lie far out)
+    cloud = np.concatenate([points, route, np.zeros((0 if len(points) else 1, 2))])
+    low = np.percentile(cloud, 0.2, axis=0) - 1.0
+    high = np.percentile(cloud, 99.8, axis=0) + 1.0
+    span = high - low
+    width = 9.0
+    height = float(np.clip(width * span[1] / max(span[0], 1e-9), 3.0, 12.0)) + 0.8
+    figure = Figure(figsize=(width, height))
+    axes = figure.add_subplot()
+    axes.scatter(points[:, 0], points[:, 1], s=0.15, color="0.55", linewidths=0, rasterized=True)
+    axes.plot(route[:, 0], route[:, 1], color="0.2", linewidth=0.4, alpha=0.5, label="path")
+    draw_topomap(axes, topomap, glyph_m=0.6)
+    axes.set_title(title, fontsize=9)
+    axes.set_xlabel("x (m, log frame)")
+    axes.set_ylabel("y (m, log frame)")
+    axes.set_xlim(low[0], high[0])
+    axes.set_ylim(low[1], high[1])
+    axes.set_aspect("equal")
+    axes.legend(loc="upper left", fontsize=6, framealpha=0.8)
+    axes.tick_params(labelsize=7)
+    path = Path(path)
+    figure.savefig(path, dpi=dpi, bbox_inches="tight")
+    return path
