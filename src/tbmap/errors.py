@@ -19,7 +19,9 @@ __all__ = [
     "PerceptionError",
     "ScanError",
     "ScenarioError",
+    "SweepError",
     "TbmapError",
+    "TeamKeyError",
     "TotalConflictError",
 ]
 
