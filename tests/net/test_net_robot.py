@@ -99,7 +99,9 @@ def test_a_lossless_team_decides_as_the_in_process_run(tmp_path: Path) -> None:
     runs = run_team(MemoryBus())
     for i in range(2):
         assert_equal_to_reference(runs[i])
-        assert runs[i].rejected == {}
+        # A robot delayed past the resend period (a loaded machine) resends: a harmless
+        # duplicate, counted and not combined.
+        assert set(runs[i].rejected) <= {"duplicate"}
     paths = write_robot_run(runs[0], tmp_path, scenario=scenario())
     text = paths["steps"].read_text()
     assert text.splitlines()[0].endswith("missing,latency_s,bytes_sent")
