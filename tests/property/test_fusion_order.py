@@ -101,5 +101,8 @@ def test_lossy_consensus_still_reaches_the_team_combination(
         masses, graph, strategy="consensus", loss=loss, rng=seed, tol=1e-9, team_size=team_size
     )  # type: ignore[arg-type]
     expected = conjunctive(*masses)
+    assert result.max_error <= 1e-9  # the stopping rule, on the robots' dense masses
+    # Each robot's MassFunction is rebuilt from its dense masses (round-off negatives
+    # clamped, renormalised), which may move a mass by up to about the tolerance again.
     for m in result.per_robot:
-        assert m.max_abs_difference(expected) <= 1e-9
+        assert m.max_abs_difference(expected) <= 2e-9

@@ -18,6 +18,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from tbmap.errors import PerceptionError
+from tbmap.patterns import labels_from_open_sides, oriented_frame
 
 __all__ = [
     "PATTERN_NAMES",
@@ -29,24 +30,8 @@ __all__ = [
     "synthetic_local_map",
 ]
 
-PATTERN_NAMES = (
-    "O:NS",
-    "O:EW",
-    "D:N",
-    "D:E",
-    "D:S",
-    "D:W",
-    "L:NE",
-    "L:ES",
-    "L:SW",
-    "L:NW",
-    "T:NES",
-    "T:ESW",
-    "T:NSW",
-    "T:NEW",
-    "X:NESW",
-)
-"""The 15 oriented patterns of SPEC section 1, named by type and open sides."""
+PATTERN_NAMES: tuple[str, ...] = oriented_frame().elements
+"""The 15 oriented patterns of SPEC section 1 (the pattern library's frame)."""
 
 _SIDES = "NESW"
 _OUTWARD = {"N": (0.0, 1.0), "E": (1.0, 0.0), "S": (0.0, -1.0), "W": (-1.0, 0.0)}
@@ -109,25 +94,14 @@ def open_sides_of(pattern: str) -> str:
 
 
 def pattern_labels(pattern: str) -> frozenset[str]:
-    """Return a pattern's atomic labels by SPEC section 5's rule.
+    """Return a pattern's atomic labels by SPEC section 5's rule (the pattern library's).
 
     Examples
     --------
     >>> sorted(pattern_labels("T:ESW"))
     ['C_SE', 'C_SW', 'W_N']
     """
-    open_sides = open_sides_of(pattern)
-    labels: set[str] = set()
-    for a, b in _QUADRANTS:
-        if a not in open_sides and b not in open_sides:
-            labels.add(f"V_{a}{b}")
-        elif a in open_sides and b in open_sides:
-            labels.add(f"C_{a}{b}")
-    for index, side in enumerate(_SIDES):
-        left, right = _SIDES[index - 1], _SIDES[(index + 1) % 4]
-        if side not in open_sides and left in open_sides and right in open_sides:
-            labels.add(f"W_{side}")
-    return frozenset(labels)
+    return labels_from_open_sides(open_sides_of(pattern))
 
 
 def cell_walls(pattern: str, *, cell_m: float = 1.5) -> NDArray[np.float64]:
