@@ -731,6 +731,95 @@ def _add_sweep_command(sub: argparse._SubParsersAction[argparse.ArgumentParser])
     sweep.set_defaults(handler=_cmd_sweep)
 
 
+def _cmd_failures(args: argparse.Namespace) -> int:
+    import functools
+
+    from tqdm import tqdm
+
+    from tbmap.experiments.failures import (
+        count_failures,
+        failure_table,
+        format_failures,
+        write_failures,
+    )
+    from tbmap.experiments.sweep import expand_grid, parse_parameter, run_sweep
+    from tbmap.sim import load_scenario
+
+    pattern = args.pattern.upper()
+    if pattern not in ("D", "O", "L", "T", "X"):
+        msg = f"--pattern must be one of D, O, L, T, X, got {args.pattern!r}"
+        raise TbmapError(msg)
+    scenario = load_scenario(args.scenario)
+    if not any(
+        (scenario.grid.pattern(row, col) or "?")[0] == pattern for row, col in scenario.route
+    ):
+        msg = f"{scenario.name}: the route never enters a cell of type {pattern}"
+        raise TbmapError(msg)
+    parameters = [
+        parse_parameter(f"evidence.zeta={args.zeta}"),
+        parse_parameter("evidence.zeta_from_quality=false"),
+    ]
+    if args.noise != 1.0:
+        parameters.append(parse_parameter(f"sensor.noise={args.noise}"))
+    tasks = expand_grid([scenario], robots=args.robots, seeds=args.seeds, parameters=parameters)
+    bar = tqdm(total=len(tasks), desc="failures", unit="run", disable=None)
+
+    def update(done: int, total: int) -> None:
+        bar.update(done - bar.n)
+
+    try:
+        result = run_sweep(
+            tasks,
+            jobs=args.jobs,
+            progress=update,
+            worker=functools.partial(count_failures, pattern=pattern),
+        )
+    finally:
+        bar.close()
+    paths = write_failures(result, args.out, pattern=pattern, plots=not args.no_plots)
+    print(format_failures(failure_table(result), pattern=pattern))
+    print(f"{len(tasks)} runs in {result.wall_s:.1f} s; wrote {len(paths)} files to {args.out}")
+    return 0
+
+
+def _add_failures_command(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    failures = sub.add_parser(
+        "failures",
+        help="failure cases at junctions (one robot wrong) for each zeta and team size",
+        description="Run the scenario for every zeta x team size x seed with zeta fixed "
+        "(not set from quality), and count, over the scored steps in cells of the given "
+        "pattern, the steps where one robot's features fit no pattern holding the truth, "
+        "and what the team then decided (the paper's Figs. 8-11). Writes failures.csv "
+        "(one row per run), failures.md and failures.png.",
+    )
+    failures.add_argument("scenario", metavar="SCENARIO.toml")
+    failures.add_argument(
+        "--zeta", default="0,0.05,0.1,0.2", metavar="Z,Z,...", help="zeta values (0,0.05,0.1,0.2)"
+    )
+    failures.add_argument(
+        "--robots", type=_team_sizes, default=[2, 3], metavar="N,N", help="team sizes (2,3)"
+    )
+    failures.add_argument(
+        "--seeds", type=_positive_int, default=20, metavar="S", help="seeds 0..S-1 (20)"
+    )
+    failures.add_argument(
+        "--noise",
+        type=_non_negative_float,
+        default=1.0,
+        metavar="K",
+        help="multiply every sensor noise term by K (1: the scenario's own)",
+    )
+    failures.add_argument(
+        "--pattern", default="X", metavar="P", help="pattern type whose cells count (X)"
+    )
+    failures.add_argument(
+        "--jobs", type=_positive_int, metavar="N", help="worker processes (default: all cores)"
+    )
+    failures.add_argument("--no-plots", action="store_true", help="skip failures.png")
+    failures.add_argument("--out", required=True, metavar="DIR")
+    failures.set_defaults(handler=_cmd_failures)
+
+
 # --- network and logs (tbmap.net, tbmap.io) ---------------------------------------------
 
 # net
@@ -1057,6 +1146,7 @@ def build_parser() -> argparse.ArgumentParser:
     # experiments
     _add_experiments_commands(sub)
     _add_sweep_command(sub)
+    _add_failures_command(sub)
     # network and logs
     _add_net_commands(sub)
     _add_io_commands(sub)

@@ -232,5 +232,9 @@ def test_a_leg_seen_through_an_occlusion_gap_stays_one_leg() -> None:
     found = extract(points[~hidden])
     assert len(found.segments) == 5  # the west wall in two pieces
     assert found.labels == {"V_NW", "C_SE"}
+    # the piece south of the gap does not run beside the robot: a wall only when the
+    # gap rule is off and the foot of the perpendicular may fall 0.5 m off its end
     opened = extract(points[~hidden], params=PerceptionParams(leg_gap_m=0.1))
-    assert opened.labels == {"V_NW", "C_SE", "W_W"}
+    assert opened.labels == {"V_NW", "C_SE"}
+    loose = PerceptionParams(leg_gap_m=0.1, wall_foot_margin_m=0.5)
+    assert extract(points[~hidden], params=loose).labels == {"V_NW", "C_SE", "W_W"}

@@ -44,6 +44,7 @@ __all__ = [
     "SweepParameter",
     "SweepResult",
     "SweepTask",
+    "Worker",
     "apply_settings",
     "default_jobs",
     "difference_interval",
@@ -487,17 +488,24 @@ def _expected_cost(task: SweepTask) -> float:
     return float(len(task.scenario.route) * task.robots)
 
 
-def _run_local(tasks: Sequence[SweepTask], jobs: int, report: Callable[[Any], None]) -> None:
+Worker = Callable[[SweepTask], tuple[int, dict[str, Any], dict[str, float]]]
+"""What runs one grid cell: :func:`run_task`, or another module-level function (it must
+pickle) returning ``(task.index, row, wall times)``."""
+
+
+def _run_local(
+    tasks: Sequence[SweepTask], jobs: int, report: Callable[[Any], None], worker: Worker
+) -> None:
     if jobs == 1:
         for task in tasks:
-            report(run_task(task))
+            report(worker(task))
         return
     # spawn: workers start clean (no inherited threads or state), on every platform
     context = multiprocessing.get_context("spawn")
     # longest runs first, so that no worker is left with a long one at the end
     order = sorted(tasks, key=_expected_cost, reverse=True)
     with ProcessPoolExecutor(max_workers=jobs, mp_context=context) as pool:
-        pending: set[Future[Any]] = {pool.submit(run_task, task) for task in order}
+        pending: set[Future[Any]] = {pool.submit(worker, task) for task in order}
         try:
             while pending:
                 done, pending = wait(pending, return_when=FIRST_COMPLETED)
@@ -510,7 +518,11 @@ def _run_local(tasks: Sequence[SweepTask], jobs: int, report: Callable[[Any], No
 
 
 def _run_cluster(
-    tasks: Sequence[SweepTask], address: str, timeout_s: float, report: Callable[[Any], None]
+    tasks: Sequence[SweepTask],
+    address: str,
+    timeout_s: float,
+    report: Callable[[Any], None],
+    worker: Worker,
 ) -> None:
     try:
         distributed = importlib.import_module("dask.distributed")
@@ -531,7 +543,7 @@ def _run_cluster(
     try:
         with client.as_current():
             order = sorted(tasks, key=_expected_cost, reverse=True)
-            futures = client.map(run_task, order, pure=False)
+            futures = client.map(worker, order, pure=False)
             for future in distributed.as_completed(futures):
                 report(future.result())
     finally:
@@ -545,6 +557,7 @@ def run_sweep(
     cluster: str | None = None,
     timeout_s: float = 30.0,
     progress: Progress | None = None,
+    worker: Worker = run_task,
 ) -> SweepResult:
     """Run every task, in parallel processes or on a Dask cluster.
 
@@ -562,6 +575,9 @@ def run_sweep(
         How long to wait for the scheduler to answer.
     progress : callable (done, total), optional
         Called after every finished run.
+    worker : callable, optional
+        What runs one task (default :func:`run_task`: a ``results.csv`` row of the run's
+        summary); :mod:`tbmap.experiments.failures` counts failure cases instead.
 
     Returns
     -------
@@ -587,9 +603,9 @@ def run_sweep(
 
     started = time.perf_counter()
     if cluster is not None:
-        _run_cluster(tasks, cluster, timeout_s, report)
+        _run_cluster(tasks, cluster, timeout_s, report, worker)
     else:
-        _run_local(tasks, workers, report)
+        _run_local(tasks, workers, report, worker)
     wall = time.perf_counter() - started
     order = sorted(range(len(tasks)), key=lambda i: tasks[i].index)
     ordered = [tasks[i] for i in order]

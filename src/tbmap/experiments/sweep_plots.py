@@ -11,13 +11,16 @@ import math
 import re
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from matplotlib.figure import Figure
 
 from tbmap.experiments.sweep import Interval, SweepResult, mean_interval
 
-__all__ = ["ACCURACIES", "draw_sweep"]
+if TYPE_CHECKING:
+    from tbmap.experiments.failures import FailureRow
+
+__all__ = ["ACCURACIES", "draw_sweep", "plot_failures"]
 
 ACCURACIES = (
     ("accuracy_type", "type (step 1)"),
@@ -151,3 +154,45 @@ def draw_sweep(result: SweepResult, out_dir: str | Path) -> dict[str, Path]:
             paths[key] = out / f"{_slug(key)}.png"
             figure.savefig(paths[key], dpi=100, bbox_inches="tight")
     return paths
+
+
+_FAILURE_BARS = (
+    ("one_wrong_T", "decided T", "tab:red"),
+    ("one_wrong_L", "decided L", "tab:orange"),
+    ("one_wrong_other", "decided other", "tab:purple"),
+    ("one_wrong_ambiguous", "no estimate", "tab:gray"),
+    ("one_wrong_right", "decided right", "tab:green"),
+)
+
+
+def plot_failures(table: Sequence[FailureRow], path: str | Path, *, pattern: str = "X") -> Path:
+    """Draw what the team decided when one robot was wrong, per setting and team size.
+
+    One panel per team size; one stacked bar per setting (e.g. each zeta): the
+    one-robot-wrong steps split by the team's decision, with the steps where the team's
+    combination vetoed the truth marked above the bars.
+    """
+    sizes = sorted({row.robots for row in table})
+    figure = Figure(figsize=(4.2 * len(sizes), 3.8), layout="constrained")
+    axes = figure.subplots(1, len(sizes), sharey=True, squeeze=False)[0]
+    for ax, size in zip(axes, sizes, strict=True):
+        rows = [row for row in table if row.robots == size]
+        labels = [", ".join(f"{k.split('.')[-1]}={v}" for k, v in row.settings) for row in rows]
+        xs = list(range(len(rows)))
+        bottom = [0.0] * len(rows)
+        for key, name, colour in _FAILURE_BARS:
+            heights = [float(row.counts.get(key, 0)) for row in rows]
+            ax.bar(xs, heights, bottom=bottom, color=colour, label=name, width=0.6)
+            bottom = [b + h for b, h in zip(bottom, heights, strict=True)]
+        vetoed = [float(row.counts.get("vetoed", 0)) for row in rows]
+        ax.plot(xs, vetoed, "kv", label="truth vetoed (all steps)")
+        ax.set_xticks(xs)
+        ax.set_xticklabels(labels, rotation=20)
+        ax.set_title(f"{size} robot(s)")
+        ax.grid(axis="y", alpha=0.3)
+    axes[0].set_ylabel(f"{pattern} steps with one robot wrong")
+    axes[-1].legend(fontsize="small", loc="upper right")
+    figure.suptitle(f"Failure cases at {pattern} cells: what the team decided")
+    out = Path(path)
+    figure.savefig(out, dpi=110)
+    return out

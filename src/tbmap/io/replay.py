@@ -74,6 +74,9 @@ __all__ = [
     "scan_map_points",
 ]
 
+REPLAY_PERCEPTION = PerceptionParams(wall_foot_margin_m=0.3)
+"""The perception thresholds of a replay: see :class:`ReplayConfig`."""
+
 logger = logging.getLogger(__name__)
 logger.addHandler(logging.NullHandler())
 
@@ -99,7 +102,10 @@ class ReplayConfig:
     local_map : LocalMapParams
         The local map's window (SPEC: the last 2 s of motion, or the last full turn).
     perception : PerceptionParams
-        Perception thresholds.
+        Perception thresholds; by default the package's, except ``wall_foot_margin_m``
+        0.3 m (real corridors have doors: the wall beside the robot often has an opening
+        at the foot of the perpendicular; with 0 the Intel ring's bottom corridor gets no
+        decision at all, with 0.3 m it is the most frequent estimate there, a test).
     eta, zeta : float
         Evidence parameters (eq. 2); zeta follows each extraction's quality when
         ``quality_zeta`` is set.
@@ -126,7 +132,7 @@ class ReplayConfig:
     laser_range_m: float = 3.0
     ir: IrParams = field(default_factory=IrParams)
     local_map: LocalMapParams = field(default_factory=LocalMapParams)
-    perception: PerceptionParams = field(default_factory=PerceptionParams)
+    perception: PerceptionParams = field(default_factory=lambda: REPLAY_PERCEPTION)
     eta: float = 0.6
     zeta: float = 0.1
     quality_zeta: bool = True

@@ -165,7 +165,9 @@ def extract(
         robot_rot = rotate_points(np.array([robot]), -axis_offset_rad)[0]
         robot = (float(robot_rot[0]), float(robot_rot[1]))
     if array.shape[0] > params.max_points:
-        array = np.ascontiguousarray(array[:: math.ceil(array.shape[0] / params.max_points)])
+        # evenly spaced indices keep max_points points (a stride of 2 would halve 816 to 408)
+        keep = np.linspace(0, array.shape[0] - 1, params.max_points).round().astype(np.intp)
+        array = np.ascontiguousarray(array[keep])
     n_points = int(array.shape[0])
     if n_points < 2:
         return Extraction.empty(n_points=n_points, robot_xy=robot)

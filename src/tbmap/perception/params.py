@@ -62,11 +62,13 @@ class PerceptionParams:
         0.4 m away hides about 0.75 m of a wall 0.95 m away; an opening is a 1.5 m cell).
     wall_foot_margin_m : float
         A wall is labelled only when the foot of the perpendicular from the robot lies
-        on the segment or at most this beyond an end (0.3 m). The pattern's own walls
-        run beside the robot; a stub seen obliquely is the leg of a concave corner whose
-        other leg a teammate hid, or the end of the corridor wall the team came from.
-        Measured on the shipped scenarios, noise-free, 2 robots: 0.0-0.3 m all give the
-        same accuracy, 0.6 m lets the stubs back in (README, Perception).
+        on the segment or at most this beyond an end (0: on the segment). The pattern's
+        own walls run beside the robot; a stub seen obliquely is the leg of a concave
+        corner whose other leg a teammate hid, the end of the corridor wall the team
+        came from, or the start of the next corridor's wall. Measured on the shipped
+        scenarios, 2 robots, 6 seeds with noise: 0 gives 0.920, 0.809, 0.912, 0.858
+        oriented accuracy (paper 1-3, office loop), 0.15 m 0.918, 0.809, 0.912, 0.856,
+        0.3 m 0.897, 0.799, 0.909, 0.847 (README, Perception).
     max_axis_deviation_rad : float
         *SPEC*: segments more than this off the (building) axes are dropped (20 degrees).
     corner_angle_tol_rad : float
@@ -99,7 +101,7 @@ class PerceptionParams:
     min_points: int = 8
     duplicate_dist_m: float = 0.2
     leg_gap_m: float = 1.1
-    wall_foot_margin_m: float = 0.3
+    wall_foot_margin_m: float = 0.0
     max_axis_deviation_rad: float = math.radians(20.0)
     corner_angle_tol_rad: float = math.radians(20.0)
     corner_dist_m: float = 0.25

@@ -21,7 +21,10 @@ REFITS = 3
 
 REASSIGNS = 1
 """Rounds of (give every inlier to its nearest segment, refit every segment)."""
-"""Rounds of (fit the inliers, gather the inliers of the fit) per Hough line."""
+
+END_WINDOW = 2
+"""Steps from a segment's end inwards whose mean spacing decides if the end is a sparse
+tail (outliers near the line) and is trimmed: see ``PerceptionParams.end_gap_m``."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -123,6 +126,11 @@ def fit_line(points: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[
     return centroid, np.array([math.cos(angle), math.sin(angle)])
 
 
+def _tail_sparse(steps: NDArray[np.float64], end_gap_m: float) -> bool:
+    """Whether the steps from an end point inwards average more than ``end_gap_m``."""
+    return bool(steps.size) and float(steps.mean()) > end_gap_m
+
+
 def _split_runs(
     along: NDArray[np.float64], gap_m: float, end_gap_m: float
 ) -> list[NDArray[np.intp]]:
@@ -132,11 +140,13 @@ def _split_runs(
     bounds = [0, *breaks.tolist(), order.size]
     runs: list[NDArray[np.intp]] = []
     for first, stop in itertools.pairwise(bounds):
-        # drop isolated points at either end (an outlier near the line stretches a segment)
+        # drop a sparse tail at either end: outliers near the line stretch a segment
         lo, hi = first, stop
-        while hi - lo > 1 and steps[lo] > end_gap_m:
+        while hi - lo > 1 and _tail_sparse(steps[lo : min(lo + END_WINDOW, hi - 1)], end_gap_m):
             lo += 1
-        while hi - lo > 1 and steps[hi - 2] > end_gap_m:
+        while hi - lo > 1 and _tail_sparse(
+            steps[max(hi - 1 - END_WINDOW, lo) : hi - 1][::-1], end_gap_m
+        ):
             hi -= 1
         runs.append(order[lo:hi])
     return runs
