@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from tbmap.errors import TbmapError
-from tbmap.experiments import extraction_cycles, run_scenario
+from tbmap.experiments import PHASES, extraction_cycles, run_scenario
 from tbmap.sim import FusionConfig, load_scenario, run_simulation
 
 SCENARIO = Path(__file__).resolve().parents[2] / "scenarios" / "paper-3-l-turn.toml"
@@ -54,3 +54,15 @@ def test_single_robot_baseline_sends_nothing() -> None:
 def test_bad_arguments_raise(kwargs: dict[str, object], match: str) -> None:
     with pytest.raises(TbmapError, match=match):
         run_scenario(load_scenario(SCENARIO), **kwargs)  # type: ignore[arg-type]
+
+
+def test_the_wrong_steps_by_phase_add_up_to_the_errors() -> None:
+    result = run_scenario(load_scenario(SCENARIO), seed=1, decision="joint")
+    summary = result.summary()
+    wrong = sum(summary[f"wrong_{phase}"] for phase in PHASES)
+    accuracy = result.accuracy_oriented
+    assert wrong == accuracy.scored - accuracy.correct > 0
+    # noise-free, every error is in the L-turn's cell before or during the turn there
+    clean = run_scenario(load_scenario(SCENARIO), seed=0, noise=False, decision="joint")
+    phases = {p: clean.summary()[f"wrong_{p}"] for p in PHASES}
+    assert phases["corridor"] == phases["after_turn"] == phases["no_turn"] == 0

@@ -5,7 +5,15 @@ The only stage that draws (matplotlib, through :mod:`tbmap.experiments.plots`).
 
 from __future__ import annotations
 
-from tbmap.experiments.metrics import AMBIGUOUS, Accuracy, StepTruth, score, step_truth
+from tbmap.experiments.metrics import (
+    AMBIGUOUS,
+    PHASES,
+    Accuracy,
+    StepTruth,
+    error_phases,
+    score,
+    step_truth,
+)
 from tbmap.experiments.outputs import STEP_COLUMNS, write_run
 from tbmap.experiments.report import DEMO_SCENARIOS, format_table, run_demo, write_report
 from tbmap.experiments.runner import (
@@ -20,11 +28,13 @@ from tbmap.experiments.runner import (
 __all__ = [
     "AMBIGUOUS",
     "DEMO_SCENARIOS",
+    "PHASES",
     "STEP_COLUMNS",
     "Accuracy",
     "RunResult",
     "StepRecord",
     "StepTruth",
+    "error_phases",
     "evidence_params",
     "extraction_cycles",
     "format_table",

@@ -19,8 +19,10 @@ from tbmap.topomap import pattern_type
 
 __all__ = [
     "AMBIGUOUS",
+    "PHASES",
     "Accuracy",
     "StepTruth",
+    "error_phases",
     "score",
     "step_truth",
 ]
@@ -29,6 +31,11 @@ AMBIGUOUS = "ambiguous"
 """How an estimate of ``None`` (a tie at the top of BetP) appears in confusion matrices."""
 
 SCORED, TRANSITION, UNSCORED = "scored", "transition", "none"
+
+PHASES = ("corridor", "before_turn", "turning", "after_turn", "no_turn")
+"""When a wrong scored step happened (:func:`error_phases`): in a corridor; in a
+junction, L-turn or dead-end cell before the team's 360-degree turn there, during it,
+after it; or in such a cell the team crossed without turning."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -44,11 +51,14 @@ class StepTruth:
         pattern) or ``"none"`` (no ground truth).
     neighbour : tuple of (str or None)
         For transition steps, the pattern of the nearest non-corridor cell.
+    cell : tuple of (int, int)
+        The (row, col) of the cell each step is scored in (empty when not known).
     """
 
     truth: tuple[str | None, ...]
     kind: tuple[str, ...]
     neighbour: tuple[str | None, ...]
+    cell: tuple[tuple[int, int], ...] = ()
 
 
 def step_truth(grid: GridMap, centroids_m: ArrayLike, *, reach_m: float = 1.3) -> StepTruth:
@@ -80,12 +90,12 @@ def step_truth(grid: GridMap, centroids_m: ArrayLike, *, reach_m: float = 1.3) -
     patterns = grid.patterns()
     others = [(cell, name) for cell, name in patterns.items() if pattern_type(name) != "O"]
     centres = np.array([grid.cell_centre(*cell) for cell, _ in others]).reshape(-1, 2)
-    cells = grid.cells_at(centroids)
+    cells = _holding_cells(grid, centroids)
     truth: list[str | None] = []
     kind: list[str] = []
     neighbour: list[str | None] = []
     half = grid.cell_m / 2.0
-    for (row, col), point in zip(cells.tolist(), centroids, strict=True):
+    for (row, col), point in zip(cells, centroids, strict=True):
         name = patterns.get((row, col)) if grid.is_free(row, col) else None
         truth.append(name)
         if name is None:
@@ -105,7 +115,39 @@ def step_truth(grid: GridMap, centroids_m: ArrayLike, *, reach_m: float = 1.3) -
         else:
             kind.append(SCORED)
             neighbour.append(None)
-    return StepTruth(truth=tuple(truth), kind=tuple(kind), neighbour=tuple(neighbour))
+    return StepTruth(
+        truth=tuple(truth), kind=tuple(kind), neighbour=tuple(neighbour), cell=tuple(cells)
+    )
+
+
+BOUNDARY_M = 1e-6
+"""A centroid this close to a cell boundary lies on it (steps of 0.15 m from a cell
+centre land on a boundary every tenth step)."""
+
+
+def _holding_cells(grid: GridMap, centroids: np.ndarray) -> list[tuple[int, int]]:
+    """The cell holding each centroid; on a boundary between cells, a corridor cell.
+
+    SPEC section 11 scores a step against "the cell that holds the centroid". On the
+    boundary of two cells both hold it; ``floor`` would give the cell east or north of
+    it, so the step on a junction's west or south edge counted as in the junction and
+    the step on its east or north edge as in the corridor. Here the team is in a
+    junction, L-turn or dead-end only once past its boundary: of the free cells holding
+    the centroid, a corridor cell is preferred (the step then is a transition step), else
+    the one ``floor`` gives.
+    """
+    result: list[tuple[int, int]] = []
+    for point, (row, col) in zip(centroids, grid.cells_at(centroids).tolist(), strict=True):
+        candidates = [(row, col)]
+        for axis in (0, 1):
+            ratio = point[axis] / grid.cell_m
+            if abs(ratio - round(ratio)) * grid.cell_m <= BOUNDARY_M:
+                # the cell on the other side: west (axis 0) or south (axis 1) of it
+                candidates += [(r + axis, c - (1 - axis)) for r, c in list(candidates)]
+        free = [cell for cell in candidates if grid.is_free(*cell)]
+        corridor = [cell for cell in free if (grid.pattern(*cell) or "").startswith("O:")]
+        result.append(corridor[0] if corridor else (free[0] if free else (row, col)))
+    return result
 
 
 @dataclass(frozen=True, slots=True)
@@ -190,3 +232,51 @@ def score(
         transition_as_corridor=as_corridor,
         transition_as_neighbour=as_neighbour,
     )
+
+
+def error_phases(
+    truth: StepTruth, estimates: Sequence[str | None], turning: Sequence[bool]
+) -> dict[str, int]:
+    """Count the wrong scored steps by :data:`PHASES`.
+
+    A *visit* is a run of consecutive steps scored in the same cell; in a non-corridor
+    cell, a wrong step is ``"before_turn"``, ``"turning"`` or ``"after_turn"`` of the
+    visit's first 360-degree turn, or ``"no_turn"`` when the visit has none.
+
+    Examples
+    --------
+    >>> t = StepTruth(("O:NS", "L:ES", "L:ES", "L:ES"), ("scored",) * 4, (None,) * 4,
+    ...               ((2, 1), (1, 1), (1, 1), (1, 1)))
+    >>> error_phases(t, ["O:NS", "O:NS", None, "L:ES"], [False, False, True, False])
+    {'corridor': 0, 'before_turn': 1, 'turning': 1, 'after_turn': 0, 'no_turn': 0}
+    """
+    n = len(truth.truth)
+    if len(estimates) != n or len(turning) != n or len(truth.cell) != n:
+        msg = (
+            f"{len(estimates)} estimates, {len(turning)} turning flags, "
+            f"{len(truth.cell)} cells for {n} steps"
+        )
+        raise TbmapError(msg)
+    counts = dict.fromkeys(PHASES, 0)
+    start = 0
+    while start < n:
+        stop = start
+        while stop < n and truth.cell[stop] == truth.cell[start]:
+            stop += 1
+        visit = range(start, stop)
+        first_turn = next((i for i in visit if turning[i]), None)
+        for i in visit:
+            true = truth.truth[i]
+            if truth.kind[i] != SCORED or true is None or estimates[i] == true:
+                continue
+            if pattern_type(true) == "O":
+                phase = "corridor"
+            elif first_turn is None:
+                phase = "no_turn"
+            elif turning[i]:
+                phase = "turning"
+            else:
+                phase = "before_turn" if i < first_turn else "after_turn"
+            counts[phase] += 1
+        start = stop
+    return counts

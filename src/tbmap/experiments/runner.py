@@ -31,7 +31,7 @@ from tbmap.evidence import (
     joint_decision,
     two_step_decision,
 )
-from tbmap.experiments.metrics import Accuracy, StepTruth, score, step_truth
+from tbmap.experiments.metrics import Accuracy, StepTruth, error_phases, score, step_truth
 from tbmap.fusion import communication_graph, fuse, fuse_two_step
 from tbmap.perception import Extraction, LocalMapParams, PerceptionParams, build_local_map, extract
 from tbmap.scan import Scan
@@ -221,6 +221,14 @@ class RunResult:
             "bytes_per_step_two_step": _finite(float(np.mean([r.bytes_two_step for r in records])))
             if records
             else None,
+            **{
+                f"wrong_{phase}": count
+                for phase, count in error_phases(
+                    self.truth,
+                    [r.estimate_joint for r in records],
+                    [r.turning for r in records],
+                ).items()
+            },
             "places_true": self.comparison.true,
             "places_found": self.comparison.found,
             "places_correct": self.comparison.correct,
