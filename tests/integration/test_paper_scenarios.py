@@ -6,7 +6,7 @@ from pathlib import Path
 
 import pytest
 
-from tbmap.experiments import RunResult, run_scenario
+from tbmap.experiments import PHASES, RunResult, run_scenario
 from tbmap.sim import load_scenario
 
 SCENARIOS = Path(__file__).resolve().parents[2] / "scenarios"
@@ -14,16 +14,15 @@ SCENARIOS = Path(__file__).resolve().parents[2] / "scenarios"
 # Oriented accuracy over scored steps (SPEC section 11), measured noise-free with 2 robots
 # (`tbmap run scenarios/NAME.toml --no-noise --out DIR`, summary.json). The target
 # is 0.95; these are the figures reached, less a margin of 0.02 (about one scored step):
-# paper-1 0.930 (66 of 71 steps), paper-2 0.824 (28 of 34), paper-3 0.930 (53 of 57);
-# they were 0.761, 0.500 and 0.789 before the accuracy work. What is still lost: the 2-6
-# steps in which the team has driven into a junction, L-turn or dead-end cell but has not
-# turned yet (its five rays show only the corridor it came from; the crossing, with no
-# wall ahead, is entered 0.75 m before the turn), and the first extraction of a turn
-# (1 s: 45 degrees of the turn seen).
+# paper-1 0.943 (66 of 70 steps), paper-2 0.848 (28 of 33), paper-3 0.946 (53 of 56);
+# they were 0.761, 0.500 and 0.789 before the first session's accuracy work, 0.930,
+# 0.824, 0.930 after it. What is still lost is asserted below: steps in a junction,
+# L-turn or dead-end cell before the team's turn there (its five rays show only the
+# corridor it came from) or at the turn's first two extractions (up to 1.6 s into it).
 MEASURED = {
-    "paper-1-corridor-t-deadend": 0.930,
-    "paper-2-crossing": 0.824,
-    "paper-3-l-turn": 0.930,
+    "paper-1-corridor-t-deadend": 0.943,
+    "paper-2-crossing": 0.848,
+    "paper-3-l-turn": 0.946,
 }
 MARGIN = 0.02
 
@@ -46,6 +45,17 @@ def test_oriented_accuracy_reaches_the_measured_figure(paper_run: RunResult) -> 
     name = paper_run.scenario.name
     assert paper_run.accuracy_oriented.accuracy >= MEASURED[name] - MARGIN
     assert paper_run.accuracy_two_step.accuracy >= MEASURED[name] - MARGIN
+
+
+def test_every_wrong_step_is_before_the_turn_or_early_in_it(paper_run: RunResult) -> None:
+    phases = {p: paper_run.summary()[f"wrong_{p}"] for p in PHASES}
+    assert phases["corridor"] == phases["after_turn"] == phases["no_turn"] == 0
+    # in a turn, only its first two extractions (measured: up to 1.6 s into it) are wrong
+    nth_in_turn = 0
+    for record in paper_run.records:
+        nth_in_turn = nth_in_turn + 1 if record.turning else 0
+        if record.kind == "scored" and record.estimate_joint != record.truth:
+            assert nth_in_turn <= 2, record.index
 
 
 def test_type_estimate_is_ambiguous_in_corridors(paper_run: RunResult) -> None:

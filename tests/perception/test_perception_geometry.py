@@ -238,3 +238,26 @@ def test_a_leg_seen_through_an_occlusion_gap_stays_one_leg() -> None:
     assert opened.labels == {"V_NW", "C_SE"}
     loose = PerceptionParams(leg_gap_m=0.1, wall_foot_margin_m=0.5)
     assert extract(points[~hidden], params=loose).labels == {"V_NW", "C_SE", "W_W"}
+
+
+def test_thinning_keeps_max_points() -> None:
+    # 816 points: a stride of 2 would have kept 408
+    ys = np.linspace(-1.0, 1.0, 816)
+    points = np.column_stack([np.full(ys.size, 0.75), ys])
+    found = extract(points)
+    assert found.n_points == PerceptionParams().max_points
+    assert found.labels == {"W_E"}
+    assert found.segments[0].length_m == pytest.approx(2.0, abs=1e-9)
+
+
+def test_a_sparse_tail_of_outliers_does_not_stretch_a_wall() -> None:
+    # a wall from y = -1 to 0.5, dense (1 cm), then four outliers on its line, spaced
+    # 0.25, 0.09, 0.14, 0.08 m: under the 0.3 m gap; the last spacing alone is under
+    # end_gap_m (0.1 m), which stopped the one-spacing trim at once (wall to y = 1.06)
+    wall = np.column_stack([np.full(151, 0.75), np.linspace(-1.0, 0.5, 151)])
+    tail = np.column_stack([np.full(4, 0.75), [0.75, 0.84, 0.98, 1.06]])
+    segments, _ = extract_segments(
+        np.concatenate([wall, tail]), [HoughLine(0.75, 0.0, 155)], params=PerceptionParams()
+    )
+    assert len(segments) == 1
+    assert max(segments[0].start_m[1], segments[0].end_m[1]) == pytest.approx(0.5, abs=1e-9)

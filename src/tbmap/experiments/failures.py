@@ -200,6 +200,7 @@ def format_failures(table: Sequence[FailureRow], *, pattern: str = "X") -> str:
         *names,
         "runs",
         f"{pattern} steps",
+        "one robot silent",
         "one robot wrong",
         "-> T",
         "-> L",
@@ -219,6 +220,7 @@ def format_failures(table: Sequence[FailureRow], *, pattern: str = "X") -> str:
             *[v for _, v in row.settings],
             str(row.runs),
             str(c["steps"]),
+            str(c["silent"]),
             str(c["one_wrong"]),
             str(c["one_wrong_T"]),
             str(c["one_wrong_L"]),
@@ -249,14 +251,15 @@ def write_failures(
     paths["csv"] = csv_path
     table = failure_table(result)
     md_path = out / "failures.md"
-    md_path.write_text(
+    intro = (
         f"# Failure cases at {pattern} cells\n\n"
-        "Scored steps whose true pattern is of this type. *One robot wrong*: a robot's "
-        "features fit no pattern holding the truth while a teammate's do; the arrows say "
-        "what the team then decided. *Truth vetoed*: the team's combination leaves the "
-        "true pattern no plausibility.\n\n" + format_failures(table, pattern=pattern) + "\n",
-        encoding="utf-8",
+        "Scored steps whose true pattern is of this type. *One robot silent*: a robot "
+        "extracted nothing while a teammate's features fit the truth (the paper's second "
+        "case). *One robot wrong*: a robot's features fit no pattern holding the truth "
+        "while a teammate's do; the arrows say what the team then decided. *Truth "
+        "vetoed*: the team's combination leaves the true pattern no plausibility.\n\n"
     )
+    md_path.write_text(intro + format_failures(table, pattern=pattern) + "\n", encoding="utf-8")
     paths["md"] = md_path
     if plots:
         from tbmap.experiments.sweep_plots import plot_failures

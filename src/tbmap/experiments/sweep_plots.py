@@ -173,11 +173,16 @@ def plot_failures(table: Sequence[FailureRow], path: str | Path, *, pattern: str
     combination vetoed the truth marked above the bars.
     """
     sizes = sorted({row.robots for row in table})
-    figure = Figure(figsize=(4.2 * len(sizes), 3.8), layout="constrained")
+    # name on the axis only the settings that vary (zeta), not those fixed for all
+    varying = [k for k, _ in table[0].settings if len({dict(row.settings)[k] for row in table}) > 1]
+    figure = Figure(figsize=(3.6 * len(sizes) + 1.0, 3.8), layout="constrained")
     axes = figure.subplots(1, len(sizes), sharey=True, squeeze=False)[0]
     for ax, size in zip(axes, sizes, strict=True):
         rows = [row for row in table if row.robots == size]
-        labels = [", ".join(f"{k.split('.')[-1]}={v}" for k, v in row.settings) for row in rows]
+        labels = [
+            ", ".join(f"{k.split('.')[-1]}={dict(row.settings)[k]}" for k in varying) or "-"
+            for row in rows
+        ]
         xs = list(range(len(rows)))
         bottom = [0.0] * len(rows)
         for key, name, colour in _FAILURE_BARS:
@@ -187,11 +192,12 @@ def plot_failures(table: Sequence[FailureRow], path: str | Path, *, pattern: str
         vetoed = [float(row.counts.get("vetoed", 0)) for row in rows]
         ax.plot(xs, vetoed, "kv", label="truth vetoed (all steps)")
         ax.set_xticks(xs)
-        ax.set_xticklabels(labels, rotation=20)
+        ax.set_xticklabels(labels)
         ax.set_title(f"{size} robot(s)")
         ax.grid(axis="y", alpha=0.3)
     axes[0].set_ylabel(f"{pattern} steps with one robot wrong")
-    axes[-1].legend(fontsize="small", loc="upper right")
+    handles, names = axes[0].get_legend_handles_labels()
+    figure.legend(handles, names, fontsize="small", loc="outside right center")
     figure.suptitle(f"Failure cases at {pattern} cells: what the team decided")
     out = Path(path)
     figure.savefig(out, dpi=110)

@@ -46,8 +46,10 @@ class PerceptionParams:
         *SPEC*: a line's inliers are split into segments where consecutive points along
         it are further apart than this (0.3 m).
     end_gap_m : float
-        Points at either end of a segment further than this from their neighbour along
-        it are trimmed, so that a stray outlier does not stretch the segment (0.1 m).
+        The points at either end of a segment are trimmed while the spacings of the
+        next two points inwards average more than this, so that stray outliers near the
+        line do not stretch the segment past its corner (0.1 m; one spacing, as first
+        written, let a few outliers 0.05-0.2 m apart through: README, Perception).
     min_length_m : float
         *SPEC*: shorter segments are dropped (0.25 m).
     min_points : int

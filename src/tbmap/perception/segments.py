@@ -164,8 +164,9 @@ def extract_segments(
     not yet claimed within ``inlier_dist_m`` of it and no nearer to another line not yet
     taken (so a leg does not take the first points of the wall it meets); they are refit
     by total least squares and gathered again around the fitted line (three rounds), then
-    split where consecutive points along it are more than ``gap_m`` apart, and points at
-    either end of a piece further than ``end_gap_m`` from their neighbour are trimmed.
+    split where consecutive points along it are more than ``gap_m`` apart, and the points
+    at either end of a piece are trimmed while the next :data:`END_WINDOW` spacings
+    inwards average more than ``end_gap_m`` (a sparse tail of outliers).
     Each piece is refit and kept if it has at least ``min_points`` points and is at least
     ``min_length_m`` long; its points are then claimed, so no point supports two
     segments. Then every claimed point goes to its nearest segment and each segment is
