@@ -165,11 +165,6 @@ class FailureRow:
     counts: dict[str, int]
     accuracy: tuple[float, float, float]
 
-    @property
-    def failures(self) -> int:
-        """One-robot-wrong steps where the team decided a T-junction or an L-turn."""
-        return self.counts["one_wrong_T"] + self.counts["one_wrong_L"]
-
 
 def failure_table(result: SweepResult) -> list[FailureRow]:
     """Pool the seeds of each (team size, settings) cell of a failure sweep."""

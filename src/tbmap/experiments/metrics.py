@@ -2,6 +2,9 @@
 
 A team sees a junction before it stands in it, so steps in a corridor cell within
 ``reach_m`` of a non-corridor cell are *transition* steps: reported apart, not scored.
+A centroid on the boundary between a corridor cell and another cell is in the corridor
+(:func:`step_truth`). :func:`error_phases` places each wrong step against the team's
+360-degree turn in its cell.
 """
 
 from __future__ import annotations
