@@ -87,6 +87,10 @@ def test_demo_on_a_short_setting_writes_a_report(
     assert code == 0
     report = (out / "report.md").read_text()
     assert "paper-3-l-turn-2robot/timeline.png" in report
+    # each run says where its wrong steps are, and they add up to its scored errors
+    summary = json.loads((out / "paper-3-l-turn-2robot" / "summary.json").read_text())
+    wrong = round(summary["scored_steps"] * (1.0 - summary["accuracy_oriented"]))
+    assert f"Wrong scored steps (joint): {wrong} of {summary['scored_steps']}:" in report
     assert (out / "paper-3-l-turn-1robot" / "map.png").exists()
     printed = capsys.readouterr().out
     assert "paper-3-l-turn" in printed

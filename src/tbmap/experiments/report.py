@@ -7,6 +7,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from tbmap.experiments.metrics import PHASES
 from tbmap.experiments.outputs import write_run
 from tbmap.experiments.runner import RunResult, run_scenario
 from tbmap.sim import Scenario
@@ -122,7 +123,8 @@ def write_report(rows: Sequence[DemoRow], path: str | Path) -> Path:
             f"## {s['scenario']}, {s['robots']} robot(s)",
             "",
             f"True places: {' → '.join(s['true_places'])}  ",
-            f"Found places: {' → '.join(s['found_places']) or '(none)'}",
+            f"Found places: {' → '.join(s['found_places']) or '(none)'}  ",
+            _wrong_steps(s),
             "",
             f"![timeline]({rel}/timeline.png)",
             "",
@@ -131,3 +133,14 @@ def write_report(rows: Sequence[DemoRow], path: str | Path) -> Path:
         ]
     path.write_text("\n".join(lines), encoding="utf-8")
     return path
+
+
+def _wrong_steps(summary: dict[str, Any]) -> str:
+    """One line: the run's wrong scored steps (joint estimate) by phase."""
+    counts = {phase: int(summary[f"wrong_{phase}"]) for phase in PHASES}
+    return (
+        f"Wrong scored steps (joint): {sum(counts.values())} of {summary['scored_steps']}: "
+        f"{counts['before_turn']} before the turn in their cell, {counts['turning']} during "
+        f"it, {counts['after_turn']} after it, {counts['no_turn']} in a cell crossed "
+        f"without a turn, {counts['corridor']} in corridors"
+    )
