@@ -712,9 +712,10 @@ def _add_sweep_command(sub: argparse._SubParsersAction[argparse.ArgumentParser])
         action="append",
         default=[],
         metavar="TABLE.KEY=V1,V2,...",
-        help="sweep a field of the [robots], [sensor], [evidence] or [fusion] table "
-        "(repeatable), e.g. evidence.zeta=0,0.05,0.1; sensor.noise=K multiplies every "
-        "noise term of the sensor (range sigma terms, outlier probability, compass "
+        help="sweep a field of the [robots], [sensor], [evidence] or [fusion] table, or "
+        "of the runner's perception or local_map thresholds (repeatable), e.g. "
+        "evidence.zeta=0,0.05,0.1 or perception.min_points=6,8; sensor.noise=K multiplies "
+        "every noise term of the sensor (range sigma terms, outlier probability, compass "
         "sigma) by K: 0 is noise-free, 1 the scenario's own",
     )
     _add_run_options(sweep)

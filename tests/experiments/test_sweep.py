@@ -428,3 +428,55 @@ def test_gains_need_a_single_robot(tiny: Scenario) -> None:
         jobs=1,
     )
     assert format_gains(teams_only) == ""
+
+
+def test_perception_and_local_map_are_swept_on_the_runner(l_turn: Scenario) -> None:
+    tasks = expand_grid(
+        [l_turn],
+        robots=[2],
+        seeds=1,
+        parameters=[
+            parse_parameter("perception.min_length_m=0.25,5"),
+            parse_parameter("local_map.near_m=0.75"),
+        ],
+    )
+    assert [t.settings for t in tasks] == [
+        (("perception.min_length_m", "0.25"), ("local_map.near_m", "0.75")),
+        (("perception.min_length_m", "5"), ("local_map.near_m", "0.75")),
+    ]
+    assert tasks[1].perception is not None
+    assert tasks[1].perception.min_length_m == 5.0
+    assert tasks[1].local_map is not None
+    assert tasks[1].local_map.near_m == 0.75
+    assert tasks[0].scenario == tasks[1].scenario == l_turn  # not a scenario setting
+    result = run_sweep(tasks, jobs=1)
+    normal, blind = (row["accuracy_oriented"] for row in result.rows)
+    assert normal > 0.8
+    assert blind < 0.5  # no segment is 5 m long: no feature, every step ambiguous but none
+    # no sweep: the runner's defaults
+    assert expand_grid([l_turn], seeds=1)[0].perception is None
+
+
+@pytest.mark.parametrize(
+    ("text", "fragment"),
+    [
+        ("perception.min_points=0", "perception.min_points=0"),
+        ("perception.min_points=2.5", "min_points"),
+        ("local_map.near_m=-1", "local_map.near_m=-1"),
+    ],
+)
+def test_bad_perception_values_are_refused_before_running(
+    l_turn: Scenario, text: str, fragment: str
+) -> None:
+    with pytest.raises(SweepError, match=fragment.replace(".", r"\.")):
+        expand_grid([l_turn], seeds=1, parameters=[parse_parameter(text)])
+
+
+def test_unknown_perception_key() -> None:
+    with pytest.raises(SweepError, match="unknown key 'gap'"):
+        parse_parameter("perception.gap=0.3")
+
+
+def test_apply_settings_refuses_a_runner_table(tiny: Scenario) -> None:
+    with pytest.raises(ScenarioError, match="not a table of the scenario"):
+        apply_settings(tiny, [("perception.gap_m", 0.3)])

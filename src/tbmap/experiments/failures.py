@@ -105,6 +105,8 @@ def count_failures(
         noise=task.noise,
         strategy=task.strategy,
         period_s=task.period_s,
+        perception=task.perception,
+        local_map=task.local_map,
         decision="joint",
     )
     counts: Counter[str] = Counter()

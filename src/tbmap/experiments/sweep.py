@@ -32,8 +32,9 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from tbmap.errors import ScenarioError, SweepError
+from tbmap.errors import PerceptionError, ScenarioError, SweepError
 from tbmap.experiments.runner import run_scenario
+from tbmap.perception import LocalMapParams, PerceptionParams
 from tbmap.sim import EvidenceConfig, FusionConfig, RobotsConfig, Scenario, SensorConfig
 
 __all__ = [
@@ -66,7 +67,12 @@ _CONFIGS: dict[str, type[Any]] = {
     "evidence": EvidenceConfig,
     "fusion": FusionConfig,
 }
-TABLES = tuple(_CONFIGS)
+_RUN_CONFIGS: dict[str, type[Any]] = {
+    "perception": PerceptionParams,
+    "local_map": LocalMapParams,
+}
+"""Tables that are not a scenario's but the runner's: perception thresholds, local map."""
+TABLES = (*_CONFIGS, *_RUN_CONFIGS)
 NOISE_TERMS = ("noise_sigma_m", "noise_sigma_per_m", "outlier_probability", "compass_sigma_deg")
 """The :class:`~tbmap.sim.SensorConfig` fields that ``sensor.noise=k`` multiplies by k."""
 
@@ -110,7 +116,10 @@ class SweepParameter:
     Parameters
     ----------
     table : str
-        ``"robots"``, ``"sensor"``, ``"evidence"`` or ``"fusion"``.
+        ``"robots"``, ``"sensor"``, ``"evidence"`` or ``"fusion"`` (a scenario's tables),
+        or ``"perception"`` or ``"local_map"`` (the runner's
+        :class:`~tbmap.perception.PerceptionParams` and
+        :class:`~tbmap.perception.LocalMapParams`).
     key : str
         A field of that table's dataclass, or ``"noise"`` in ``sensor`` (the multiplier
         of :data:`NOISE_TERMS`).
@@ -168,7 +177,26 @@ class SweepParameter:
 
 
 def _config_class(table: str) -> type[Any]:
-    return _CONFIGS[table]
+    return _CONFIGS[table] if table in _CONFIGS else _RUN_CONFIGS[table]
+
+
+def _run_params(
+    settings: Sequence[tuple[str, Any]],
+) -> tuple[PerceptionParams | None, LocalMapParams | None]:
+    """Build the runner's perception and local-map thresholds from ``settings``."""
+    built: dict[str, Any] = {}
+    for table, config in _RUN_CONFIGS.items():
+        changes = {n.partition(".")[2]: v for n, v in settings if n.partition(".")[0] == table}
+        if not changes:
+            built[table] = None
+            continue
+        try:
+            built[table] = config(**changes)
+        except (PerceptionError, TypeError) as exc:
+            shown = ", ".join(f"{table}.{k}={v!r}" for k, v in changes.items())
+            msg = f"--param {shown}: {exc}"
+            raise SweepError(msg) from exc
+    return built["perception"], built["local_map"]
 
 
 def parse_parameter(text: str) -> SweepParameter:
@@ -234,6 +262,9 @@ def apply_settings(scenario: Scenario, settings: Iterable[tuple[str, Any]]) -> S
     """
     for name, value in settings:
         table, _, key = name.partition(".")
+        if table not in _CONFIGS:
+            msg = f"{name}={value!r}: {table!r} is not a table of the scenario"
+            raise ScenarioError(msg)
         config = getattr(scenario, table)
         try:
             if name == "sensor.noise":
@@ -275,6 +306,8 @@ class SweepTask:
     period_s : float
     scenario_index : int
         Which of the sweep's scenarios (two files may share a name).
+    perception, local_map : optional
+        The runner's thresholds when ``perception.*`` or ``local_map.*`` is swept.
     """
 
     index: int
@@ -286,6 +319,8 @@ class SweepTask:
     strategy: str | None = None
     period_s: float = 1.0
     scenario_index: int = 0
+    perception: PerceptionParams | None = None
+    local_map: LocalMapParams | None = None
 
     @property
     def cell(self) -> tuple[Any, ...]:
@@ -383,8 +418,10 @@ def expand_grid(
                 raise ScenarioError(msg) from exc
             for combo in combos:
                 values = [(name, value) for name, (_, value) in zip(names, combo, strict=True)]
+                on_scenario = [(n, v) for n, v in values if n.partition(".")[0] in _CONFIGS]
+                perception, local_map = _run_params(values)
                 try:
-                    scenario = apply_settings(sized, values)
+                    scenario = apply_settings(sized, on_scenario)
                 except ScenarioError as exc:
                     msg = f"{base.source}: --param {exc}"
                     raise ScenarioError(msg) from exc
@@ -401,6 +438,8 @@ def expand_grid(
                             strategy=strategy,
                             period_s=period_s,
                             scenario_index=s_index,
+                            perception=perception,
+                            local_map=local_map,
                         )
                     )
     return tasks
@@ -428,6 +467,8 @@ def run_task(task: SweepTask) -> tuple[int, dict[str, Any], dict[str, float]]:
         noise=task.noise,
         strategy=task.strategy,
         period_s=task.period_s,
+        perception=task.perception,
+        local_map=task.local_map,
     )
     summary = result.summary()
     row: dict[str, Any] = {
