@@ -131,13 +131,14 @@ def _scores(results: list[tuple[str, Extraction]]) -> dict[str, tuple[float, flo
 
 
 # Thresholds. Measured on these 540 maps (``python tests/perception/test_perception_patterns.py``
-# prints them; README, "Perception"): wall precision 0.77-0.84 (a concave corner whose legs
-# are not found perpendicular leaves them as walls), wall recall 1.00, convex corners
-# precision and recall 1.00, concave corners precision 1.00 and recall 0.89-0.94;
-# 92.0 % of the maps give exactly their pattern's labels. Each threshold is the lowest
+# prints them; README, "Perception"): walls precision and recall 1.00 (before walls had to
+# run beside the robot, a concave corner whose legs were not found perpendicular left them
+# as walls: precision 0.77-0.84), convex corners precision 0.99-1.00 and recall 1.00,
+# concave corners precision 0.99-1.00 and recall 0.90-0.94; 91.9 % of the maps give
+# exactly their pattern's labels. Each threshold is the lowest
 # measured value less about two binomial standard errors (72 to 144 maps hold each label),
 # so a real regression fails while the fixed seeds keep the test deterministic.
-MIN_PRECISION = {"W": 0.67, "V": 0.97, "C": 0.97}
+MIN_PRECISION = {"W": 0.97, "V": 0.97, "C": 0.97}
 MIN_RECALL = {"W": 0.97, "V": 0.97, "C": 0.84}
 MIN_EXACT = 0.87
 
