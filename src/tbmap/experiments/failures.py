@@ -201,7 +201,7 @@ def format_failures(table: Sequence[FailureRow], *, pattern: str = "X") -> str:
         "one robot wrong",
         "-> T",
         "-> L",
-        f"-> {pattern}",
+        f"-> {pattern} (right)",
         "-> other",
         "-> none",
         "truth vetoed",
