@@ -118,7 +118,7 @@ def extract(
     points : array_like, shape (N, 2), metres, compass frame
         The local map. Rows with a NaN or an infinity are dropped; an empty array, or
         fewer than two finite points, gives :meth:`Extraction.empty`. More than
-        ``params.max_points`` points are thinned by an even stride.
+        ``params.max_points`` points are thinned to that many, evenly spaced.
     robot_xy : tuple of float
         The robot's position in the points' frame (the local map puts it at the origin).
     axis_offset_rad : float

@@ -25,9 +25,9 @@ class PerceptionParams:
     theta_step_rad : float
         Hough accumulator resolution in angle, radians (1.5 degrees).
     max_points : int
-        Local maps with more points are thinned by an even stride first: a 360-degree
-        turn of the SAETTA array gives about 650 points, and beyond that density more
-        points add time, not accuracy (800).
+        Local maps with more points are thinned to this many evenly spaced ones first:
+        a 360-degree turn of the SAETTA array gives about 650 points, and beyond that
+        density more points add time, not accuracy (800).
     hough_max_points : int
         At most this many points vote in the accumulator (an even stride over the local
         map); inliers are then taken from all points. Bounds the cost on dense maps (800).
@@ -68,9 +68,11 @@ class PerceptionParams:
         own walls run beside the robot; a stub seen obliquely is the leg of a concave
         corner whose other leg a teammate hid, the end of the corridor wall the team
         came from, or the start of the next corridor's wall. Measured on the shipped
-        scenarios, 2 robots, 6 seeds with noise: 0 gives 0.920, 0.809, 0.912, 0.858
-        oriented accuracy (paper 1-3, office loop), 0.15 m 0.918, 0.809, 0.912, 0.856,
-        0.3 m 0.897, 0.799, 0.909, 0.847 (README, Perception).
+        scenarios, 2 robots, 6 seeds with noise (README, Perception; `tbmap sweep ...
+        --param perception.wall_foot_margin_m=0,0.15,0.3`): 0 gives 0.933, 0.833, 0.928,
+        0.878 oriented accuracy (paper 1-3, office loop), 0.15 m 0.931, 0.833, 0.928,
+        0.876, 0.3 m 0.909, 0.823, 0.925, 0.867. Real logs' corridors have doors at the
+        foot of the perpendicular: ``tbmap replay`` uses 0.3 m.
     max_axis_deviation_rad : float
         *SPEC*: segments more than this off the (building) axes are dropped (20 degrees).
     corner_angle_tol_rad : float
