@@ -647,14 +647,28 @@ def _add_experiments_commands(sub: argparse._SubParsersAction[argparse.ArgumentP
     demo.set_defaults(handler=_cmd_demo)
 
 
-def _cmd_sweep(args: argparse.Namespace) -> int:
+def _sweep_with_bar(tasks: Sequence[Any], desc: str, **kwargs: Any) -> Any:
+    """``run_sweep(tasks, **kwargs)`` with a tqdm bar of finished runs on a terminal."""
     from tqdm import tqdm
 
+    from tbmap.experiments.sweep import run_sweep
+
+    bar = tqdm(total=len(tasks), desc=desc, unit="run", disable=None)
+
+    def update(done: int, total: int) -> None:
+        bar.update(done - bar.n)
+
+    try:
+        return run_sweep(tasks, progress=update, **kwargs)
+    finally:
+        bar.close()
+
+
+def _cmd_sweep(args: argparse.Namespace) -> int:
     from tbmap.experiments.sweep import (
         expand_grid,
         format_summary,
         parse_parameter,
-        run_sweep,
         summarise,
         write_sweep,
     )
@@ -671,15 +685,7 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
         strategy=args.strategy,
         period_s=args.period,
     )
-    bar = tqdm(total=len(tasks), desc="sweep", unit="run", disable=None)
-
-    def update(done: int, total: int) -> None:
-        bar.update(done - bar.n)
-
-    try:
-        result = run_sweep(tasks, jobs=args.jobs, cluster=args.cluster, progress=update)
-    finally:
-        bar.close()
+    result = _sweep_with_bar(tasks, "sweep", jobs=args.jobs, cluster=args.cluster)
     paths = write_sweep(result, args.out, plots=not args.no_plots)
     print(format_summary(summarise(result)))
     where = f"on {args.cluster}" if args.cluster else f"with {result.jobs} process(es)"
@@ -735,15 +741,13 @@ def _add_sweep_command(sub: argparse._SubParsersAction[argparse.ArgumentParser])
 def _cmd_failures(args: argparse.Namespace) -> int:
     import functools
 
-    from tqdm import tqdm
-
     from tbmap.experiments.failures import (
         count_failures,
         failure_table,
         format_failures,
         write_failures,
     )
-    from tbmap.experiments.sweep import expand_grid, parse_parameter, run_sweep
+    from tbmap.experiments.sweep import expand_grid, parse_parameter
     from tbmap.sim import load_scenario
 
     pattern = args.pattern.upper()
@@ -763,20 +767,8 @@ def _cmd_failures(args: argparse.Namespace) -> int:
     if args.noise != 1.0:
         parameters.append(parse_parameter(f"sensor.noise={args.noise}"))
     tasks = expand_grid([scenario], robots=args.robots, seeds=args.seeds, parameters=parameters)
-    bar = tqdm(total=len(tasks), desc="failures", unit="run", disable=None)
-
-    def update(done: int, total: int) -> None:
-        bar.update(done - bar.n)
-
-    try:
-        result = run_sweep(
-            tasks,
-            jobs=args.jobs,
-            progress=update,
-            worker=functools.partial(count_failures, pattern=pattern),
-        )
-    finally:
-        bar.close()
+    worker = functools.partial(count_failures, pattern=pattern)
+    result = _sweep_with_bar(tasks, "failures", jobs=args.jobs, worker=worker)
     paths = write_failures(result, args.out, pattern=pattern, plots=not args.no_plots)
     print(format_failures(failure_table(result), pattern=pattern))
     print(f"{len(tasks)} runs in {result.wall_s:.1f} s; wrote {len(paths)} files to {args.out}")

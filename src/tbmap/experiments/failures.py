@@ -26,7 +26,6 @@ from typing import Any
 
 from tbmap.belief import MassFunction
 from tbmap.errors import SweepError
-from tbmap.experiments.runner import run_scenario
 from tbmap.experiments.sweep import SweepResult, SweepTask, mean_interval
 
 __all__ = [
@@ -98,17 +97,7 @@ def count_failures(
         counted steps) and ``one_wrong_o`` (over the one-robot-wrong steps).
     """
     started = time.perf_counter()
-    result = run_scenario(
-        task.scenario,
-        robots=task.robots,
-        seed=task.seed,
-        noise=task.noise,
-        strategy=task.strategy,
-        period_s=task.period_s,
-        perception=task.perception,
-        local_map=task.local_map,
-        decision="joint",
-    )
+    result = task.run(decision="joint")
     counts: Counter[str] = Counter()
     for record in result.records:
         truth = record.truth

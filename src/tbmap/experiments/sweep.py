@@ -33,7 +33,7 @@ from pathlib import Path
 from typing import Any
 
 from tbmap.errors import PerceptionError, ScenarioError, SweepError
-from tbmap.experiments.runner import run_scenario
+from tbmap.experiments.runner import Decision, RunResult, run_scenario
 from tbmap.perception import LocalMapParams, PerceptionParams
 from tbmap.sim import EvidenceConfig, FusionConfig, RobotsConfig, Scenario, SensorConfig
 
@@ -322,6 +322,20 @@ class SweepTask:
     perception: PerceptionParams | None = None
     local_map: LocalMapParams | None = None
 
+    def run(self, *, decision: Decision = "both") -> RunResult:
+        """Run this cell: :func:`~tbmap.experiments.run_scenario` with its settings."""
+        return run_scenario(
+            self.scenario,
+            robots=self.robots,
+            seed=self.seed,
+            noise=self.noise,
+            strategy=self.strategy,
+            period_s=self.period_s,
+            perception=self.perception,
+            local_map=self.local_map,
+            decision=decision,
+        )
+
     @property
     def cell(self) -> tuple[Any, ...]:
         """The grid cell without the seed: seeds of one cell are pooled in summaries."""
@@ -460,16 +474,7 @@ def run_task(task: SweepTask) -> tuple[int, dict[str, Any], dict[str, float]]:
     run's processor time) are kept apart so that rows do not depend on the machine.
     """
     cpu_started = time.process_time()
-    result = run_scenario(
-        task.scenario,
-        robots=task.robots,
-        seed=task.seed,
-        noise=task.noise,
-        strategy=task.strategy,
-        period_s=task.period_s,
-        perception=task.perception,
-        local_map=task.local_map,
-    )
+    result = task.run()
     summary = result.summary()
     row: dict[str, Any] = {
         "scenario": task.scenario.name,
