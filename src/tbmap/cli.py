@@ -518,21 +518,33 @@ def _progress_bar(total_label: str) -> tuple[Callable[[int, int], None], Callabl
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
-    from tbmap.experiments import format_table, run_scenario, write_run
+    import dataclasses
+
+    from tbmap.errors import SweepError
+    from tbmap.experiments import format_table, write_run
+    from tbmap.experiments.sweep import expand_grid, parse_parameter
     from tbmap.sim import load_scenario
 
+    parameters = [parse_parameter(text) for text in args.param]
+    for text, parameter in zip(args.param, parameters, strict=True):
+        if len(parameter.values) != 1:
+            msg = f"--param {text!r}: tbmap run takes one value; tbmap sweep takes several"
+            raise SweepError(msg)
     scenario = load_scenario(args.scenario)
+    # the sweep's one way to apply settings, checked before anything runs: a one-cell grid
+    (task,) = expand_grid(
+        [scenario],
+        robots=None if args.robots is None else [args.robots],
+        seeds=1,
+        parameters=parameters,
+        noise=not args.no_noise,
+        strategy=args.strategy,
+        period_s=args.period,
+    )
+    task = dataclasses.replace(task, seed=args.seed)
     update, close = _progress_bar(scenario.name)
     try:
-        result = run_scenario(
-            scenario,
-            robots=args.robots,
-            seed=args.seed,
-            noise=not args.no_noise,
-            strategy=args.strategy,
-            period_s=args.period,
-            progress=update,
-        )
+        result = task.run(progress=update)
     finally:
         close()
     paths = write_run(result, args.out, plots=not args.no_plots)
@@ -624,6 +636,15 @@ def _add_experiments_commands(sub: argparse._SubParsersAction[argparse.ArgumentP
     run.add_argument("scenario", metavar="SCENARIO.toml")
     run.add_argument("--robots", type=_positive_int, help="team size (default: the scenario's)")
     run.add_argument("--seed", type=int, default=0, help="root of every random draw (0)")
+    run.add_argument(
+        "--param",
+        action="append",
+        default=[],
+        metavar="TABLE.KEY=VALUE",
+        help="set a field of the scenario's [robots], [sensor], [evidence] or [fusion] "
+        "table, or of the runner's perception or local_map thresholds (repeatable), e.g. "
+        "perception.corner_dist_m=0.35; the names and checks of tbmap sweep --param",
+    )
     _add_run_options(run)
     run.add_argument("--no-plots", action="store_true", help="skip timeline.png and map.png")
     run.add_argument("--out", required=True, metavar="DIR")

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import itertools
 from pathlib import Path
 
 import numpy as np
@@ -19,11 +20,18 @@ def test_extractions_every_period_and_at_the_end_of_every_turn() -> None:
     scenario = load_scenario(SCENARIO)
     simulation = run_simulation(scenario, seed=0, noise=False)
     cycles = extraction_cycles(simulation, 1.0)
-    gaps = np.diff(simulation.time_s[cycles])
-    assert gaps.min() > 0.0
-    assert gaps.max() <= 1.0 + 1e-9  # never more than a period between extractions
-    for _, stop in simulation.turns():  # the last cycle of each turn is an extraction
-        assert simulation.cycle_at(stop - 1e-6) in cycles
+    data_end = simulation.time_s[cycles] + simulation.cycle_s  # an extraction's last sample
+    turns = simulation.turns()
+    assert turns
+    for start, stop in turns:
+        inside = data_end[(data_end > start + 1e-9) & (data_end <= stop + 1e-9)]
+        # the turn restarts the clock: a period into it, every period, and at its end
+        assert inside == pytest.approx(start + np.arange(1, 9))
+        assert stop == pytest.approx(start + 8.0)  # 360 degrees at 45 deg/s
+    starts = [start for start, _ in turns]
+    for before, after in itertools.pairwise(data_end.tolist()):
+        first_of_a_turn = any(before <= s < after for s in starts)
+        assert after - before <= (2.0 if first_of_a_turn else 1.0) + 1e-9
 
 
 def test_a_team_out_of_radio_range_decides_alone() -> None:

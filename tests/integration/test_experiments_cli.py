@@ -67,6 +67,24 @@ def test_same_seed_gives_the_same_summary(tmp_path: Path) -> None:
     assert summaries[0] == summaries[1]
 
 
+def test_run_param_sets_the_scenario_and_the_runner_and_is_recorded(tmp_path: Path) -> None:
+    scenario = str(SCENARIOS / "paper-3-l-turn.toml")
+    plain, tuned = tmp_path / "plain", tmp_path / "tuned"
+    assert main(["run", scenario, "--seed", "10", "--no-plots", "--out", str(plain)]) == 0
+    params = ["--param", "perception.corner_dist_m=0.35", "--param", "robots.spacing_m=0.3"]
+    argv = ["run", scenario, "--seed", "10", "--no-plots", "--out", str(tuned), *params]
+    assert main(argv) == 0
+    config = json.loads((tuned / "config.json").read_text())
+    assert config["perception"]["corner_dist_m"] == 0.35
+    assert config["robots"]["spacing_m"] == 0.3
+    assert config["seed"] == 10
+    default = json.loads((plain / "config.json").read_text())
+    assert default["perception"]["corner_dist_m"] == 0.25
+    assert default["local_map"] == config["local_map"]
+    # the settings reached the run: its steps differ from the default run's
+    assert (tuned / "steps.csv").read_text() != (plain / "steps.csv").read_text()
+
+
 def test_demo_on_a_short_setting_writes_a_report(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
@@ -105,6 +123,39 @@ def test_demo_on_a_short_setting_writes_a_report(
             "positive",
         ),
         (["demo", "--scenarios", "/nonexistent", "--out", "x"], "nonexistent"),
+        (
+            [
+                "run",
+                str(SCENARIOS / "paper-3-l-turn.toml"),
+                "--param",
+                "evidence.zeta=0,0.1",
+                "--out",
+                "x",
+            ],
+            "one value",
+        ),
+        (
+            [
+                "run",
+                str(SCENARIOS / "paper-3-l-turn.toml"),
+                "--param",
+                "perception.nope=1",
+                "--out",
+                "x",
+            ],
+            "unknown key 'nope'",
+        ),
+        (
+            [
+                "run",
+                str(SCENARIOS / "paper-3-l-turn.toml"),
+                "--param",
+                "evidence.zeta=3",
+                "--out",
+                "x",
+            ],
+            "zeta",
+        ),
     ],
 )
 def test_user_mistakes_give_one_line_and_exit_2(

@@ -13,16 +13,17 @@ SCENARIOS = Path(__file__).resolve().parents[2] / "scenarios"
 
 # Oriented accuracy over scored steps (SPEC section 11), measured noise-free with 2 robots
 # (`tbmap run scenarios/NAME.toml --no-noise --out DIR`, summary.json). The target
-# is 0.95; these are the figures reached, less a margin of 0.02 (about one scored step):
-# paper-1 0.943 (66 of 70 steps), paper-2 0.848 (28 of 33), paper-3 0.946 (53 of 56);
-# they were 0.761, 0.500 and 0.789 before the first session's accuracy work, 0.930,
-# 0.824, 0.930 after it. What is still lost is asserted below: steps in a junction,
-# L-turn or dead-end cell before the team's turn there (its five rays show only the
-# corridor it came from) or at the turn's first two extractions (up to 1.6 s into it).
+# is 0.95; these are the figures reached (joint), less a margin of 0.02 (about one scored
+# step): paper-1 0.940 (63 of 67 steps), paper-2 0.879 (29 of 33; two-step 30), paper-3
+# 0.963 (52 of 54); they were 0.761, 0.500 and 0.789 before the first session's accuracy
+# work, 0.930, 0.824, 0.930 after it, 0.943, 0.848, 0.946 after the second. What is still
+# lost is asserted below: steps in a junction, L-turn or dead-end cell before the team's
+# turn there (its five rays show only the corridor it came from) or at the turn's first
+# extraction (a second into it).
 MEASURED = {
-    "paper-1-corridor-t-deadend": 0.943,
-    "paper-2-crossing": 0.848,
-    "paper-3-l-turn": 0.946,
+    "paper-1-corridor-t-deadend": 0.940,
+    "paper-2-crossing": 0.879,
+    "paper-3-l-turn": 0.963,
 }
 MARGIN = 0.02
 
@@ -50,12 +51,12 @@ def test_oriented_accuracy_reaches_the_measured_figure(paper_run: RunResult) -> 
 def test_every_wrong_step_is_before_the_turn_or_early_in_it(paper_run: RunResult) -> None:
     phases = {p: paper_run.summary()[f"wrong_{p}"] for p in PHASES}
     assert phases["corridor"] == phases["after_turn"] == phases["no_turn"] == 0
-    # in a turn, only its first two extractions (measured: up to 1.6 s into it) are wrong
+    # in a turn, only its first extraction (a second into it) is ever wrong
     nth_in_turn = 0
     for record in paper_run.records:
         nth_in_turn = nth_in_turn + 1 if record.turning else 0
         if record.kind == "scored" and record.estimate_joint != record.truth:
-            assert nth_in_turn <= 2, record.index
+            assert nth_in_turn <= 1, record.index
 
 
 def test_type_estimate_is_ambiguous_in_corridors(paper_run: RunResult) -> None:

@@ -50,10 +50,11 @@ def test_turning_in_place_keeps_the_last_full_turn() -> None:
 
 
 def test_driving_straight_keeps_the_last_near_m_of_the_path() -> None:
-    scans = _drive(0.0, 8.0, y0=-0.5)
+    scans = _drive(0.0, 10.0, y0=-0.5)
     local = build_local_map(scans)
-    # 0.75 m at 0.15 m/s
-    assert local.time_s - local.start_s == pytest.approx(5.0, abs=0.05)
+    # near_m 1.05 m at 0.15 m/s
+    assert LocalMapParams().near_m == pytest.approx(1.05)
+    assert local.time_s - local.start_s == pytest.approx(7.0, abs=0.05)
 
 
 def test_driving_straight_keeps_at_least_two_seconds_of_motion() -> None:
@@ -64,11 +65,11 @@ def test_driving_straight_keeps_at_least_two_seconds_of_motion() -> None:
 
 def test_a_turn_is_kept_while_the_robot_is_near_where_it_turned() -> None:
     turn = _turn(0.0, 8.04)
-    after = _drive(8.04, 4.0, y0=0.0)  # 0.6 m from the turn
+    after = _drive(8.04, 6.0, y0=0.0)  # 0.9 m from the turn
     local = build_local_map(turn + after)
     assert local.start_s == pytest.approx(0.0, abs=0.05)
-    later = _drive(8.04, 7.0, y0=0.0)  # 1.05 m: only the last 0.75 m is kept
-    assert build_local_map(turn + later).start_s == pytest.approx(later[-1].time_s - 5.0, abs=0.05)
+    later = _drive(8.04, 9.0, y0=0.0)  # 1.35 m: only the last 1.05 m is kept
+    assert build_local_map(turn + later).start_s == pytest.approx(later[-1].time_s - 7.0, abs=0.05)
     short = LocalMapParams(near_m=0.1)
     early = build_local_map(turn + _drive(8.04, 3.0, y0=0.0), params=short)
     assert early.start_s == pytest.approx(8.04 + 3.0 - 0.04 - 2.0, abs=0.05)

@@ -23,9 +23,10 @@ def _turn_results(*, noise: bool = True) -> list[tuple[str, frozenset[str], froz
             warnings.simplefilter("ignore")  # a scenario may warn about its own map
             scenario = load_scenario(path)
         # measured with the team turning near each cell's centre (the wall ahead sensed
-        # from 0.8 m), where one robot sees most of its cell; the default 1.3 m turns it
-        # 0.2 m into a dead-end or L-turn, and the team's union of views is what counts
-        robots = dataclasses.replace(scenario.robots, obstacle_ahead_m=0.8)
+        # from 0.8 m, 0.75 m driven into an opening), where one robot sees most of its
+        # cell; the defaults (1.3 m, 0.45 m) turn it 0.2 m into a dead-end or L-turn and
+        # 0.45 m into a junction, and the team's union of views is what counts
+        robots = dataclasses.replace(scenario.robots, obstacle_ahead_m=0.8, opening_advance_m=0.75)
         scenario = dataclasses.replace(scenario, robots=robots)
         for seed in SEEDS:
             run = run_simulation(scenario, seed=seed, noise=noise)
@@ -41,9 +42,9 @@ def _turn_results(*, noise: bool = True) -> list[tuple[str, frozenset[str], froz
 
 
 def test_turn_end_labels_on_the_shipped_scenarios() -> None:
-    # measured: 118 of 160 turn ends (74 %) give exactly the pattern's labels, 4 seeds of
+    # measured: 120 of 160 turn ends (75 %) give exactly the pattern's labels, 4 seeds of
     # the shipped scenarios with noise; misses are concave corners 1.2-1.5 m away whose
-    # legs the 1.5 m range shows over 0.3 m or less (30), and the far wall where the
+    # legs the 1.5 m range shows over 0.3 m or less (29), and the far wall where the
     # teammate hides the stretch beside the robot (16; the teammate sees it as its own
     # near wall). Threshold: less two standard errors.
     results = _turn_results()

@@ -115,8 +115,10 @@ def test_turn_rule_fires_at_a_side_opening() -> None:
     starts = _scan_starts(run)
     assert len(starts) == 2  # the opening, then the dead-end ahead at the end
     assert run.truth[starts[0]] == "T:NEW"
-    # It stops in the opening: 0.75 m past the corner, at the junction's centre.
-    assert run.centroid_m[starts[0], 0] == pytest.approx(6.75, abs=0.031)
+    # It stops in the opening: opening_advance_m (0.45 m) past the corner.
+    advance = scenario.robots.opening_advance_m
+    assert advance == pytest.approx(0.45)
+    assert run.centroid_m[starts[0], 0] == pytest.approx(6.0 + advance, abs=0.031)
     # Debounce: leaving the opening (the wall comes back) does not fire again.
     assert run.truth[starts[1]] == "D:W"
 

@@ -74,7 +74,11 @@ def step_row(record: StepRecord) -> dict[str, Any]:
 
 
 def configuration(result: RunResult) -> dict[str, Any]:
-    """Return the run's resolved configuration: every table with its defaults filled in."""
+    """Return the run's resolved configuration: every table with its defaults filled in.
+
+    The scenario's tables, and the runner's: the perception thresholds (``perception``)
+    and the local-map window (``local_map``).
+    """
     scenario = result.scenario
     return {
         "scenario": scenario.name,
@@ -87,6 +91,8 @@ def configuration(result: RunResult) -> dict[str, Any]:
         "sensor": dataclasses.asdict(scenario.sensor),
         "evidence": dataclasses.asdict(scenario.evidence),
         "fusion": dataclasses.asdict(scenario.fusion),
+        "perception": dataclasses.asdict(result.perception),
+        "local_map": dataclasses.asdict(result.local_map),
     }
 
 

@@ -15,7 +15,7 @@ import logging
 import math
 import time
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any, Literal
 
 import networkx as nx
@@ -50,6 +50,7 @@ __all__ = [
     "StepRecord",
     "evidence_params",
     "extraction_cycles",
+    "extraction_time_s",
     "observe",
     "run_scenario",
 ]
@@ -171,6 +172,10 @@ class RunResult:
         The simulated run the records were made from.
     elapsed_s : dict of str to float
         Wall time of each phase (``simulate``, ``perceive``, ``fuse``, ``total``).
+    perception : PerceptionParams
+        The perception thresholds the robots used.
+    local_map : LocalMapParams
+        The local-map window the robots used.
     """
 
     scenario: Scenario
@@ -188,6 +193,8 @@ class RunResult:
     comparison: PlaceComparison
     simulation: SimulationRun
     elapsed_s: dict[str, float]
+    perception: PerceptionParams = field(default_factory=PerceptionParams)
+    local_map: LocalMapParams = field(default_factory=LocalMapParams)
 
     @property
     def robots(self) -> int:
@@ -246,12 +253,23 @@ def _finite(value: float) -> float | None:
 
 
 def extraction_cycles(simulation: SimulationRun, period_s: float = 1.0) -> list[int]:
-    """Cycles at which the team extracts: every ``period_s`` and at the end of every turn."""
+    """Cycles at which the team extracts: every ``period_s`` and at the end of every turn.
+
+    A 360-degree turn restarts the clock: its first extraction is the one whose data end
+    ``period_s`` after the turn began (45 degrees swept at 45 deg/s: every gap between a
+    team's rays, 45 degrees apart, filled once), not whatever fraction of a period the
+    drive's clock had left (0.2 s in, 9 degrees, nothing new seen). An extraction's data
+    end with its cycle.
+    """
     times = simulation.time_s
+    cycle_s = simulation.cycle_s
     scanning = simulation.mode == _SCAN
+    starts = scanning & ~np.concatenate([[False], scanning[:-1]])
     chosen: set[int] = set()
     next_t = times[0] + period_s
     for c, t in enumerate(times.tolist()):
+        if starts[c]:
+            next_t = t + period_s - cycle_s
         if t + 1e-9 >= next_t:
             chosen.add(c)
             next_t += period_s * max(1, math.floor((t - next_t) / period_s + 1e-9) + 1)
@@ -260,6 +278,11 @@ def extraction_cycles(simulation: SimulationRun, period_s: float = 1.0) -> list[
     if scanning[-1]:
         chosen.add(len(times) - 1)
     return sorted(chosen)
+
+
+def extraction_time_s(simulation: SimulationRun, cycle: int) -> float:
+    """Time of an extraction at ``cycle``: its last sample (a hair before the cycle ends)."""
+    return float(simulation.time_s[cycle]) + simulation.cycle_s - 1e-6
 
 
 def observe(
@@ -395,7 +418,7 @@ def run_scenario(
     records: list[StepRecord] = []
     fuse_s = 0.0
     for index, cycle in enumerate(cycles):
-        t = float(simulation.time_s[cycle]) + 0.2 - 1e-6  # the cycle's last sample
+        t = extraction_time_s(simulation, cycle)
         extractions: list[Extraction] = []
         for i in range(count):
             extractions.append(
@@ -489,6 +512,8 @@ def run_scenario(
         comparison=comparison,
         simulation=simulation,
         elapsed_s=elapsed,
+        perception=perception,
+        local_map=local_map,
     )
 
 

@@ -322,7 +322,12 @@ class SweepTask:
     perception: PerceptionParams | None = None
     local_map: LocalMapParams | None = None
 
-    def run(self, *, decision: Decision = "both") -> RunResult:
+    def run(
+        self,
+        *,
+        decision: Decision = "both",
+        progress: Progress | None = None,
+    ) -> RunResult:
         """Run this cell: :func:`~tbmap.experiments.run_scenario` with its settings."""
         return run_scenario(
             self.scenario,
@@ -334,6 +339,7 @@ class SweepTask:
             perception=self.perception,
             local_map=self.local_map,
             decision=decision,
+            progress=progress,
         )
 
     @property

@@ -77,6 +77,9 @@ __all__ = [
 REPLAY_PERCEPTION = PerceptionParams(wall_foot_margin_m=0.3)
 """The perception thresholds of a replay: see :class:`ReplayConfig`."""
 
+REPLAY_LOCAL_MAP = LocalMapParams(near_m=0.75)
+"""The local-map window of a replay: see :class:`ReplayConfig`."""
+
 logger = logging.getLogger(__name__)
 logger.addHandler(logging.NullHandler())
 
@@ -100,7 +103,10 @@ class ReplayConfig:
     ir : IrParams
         The infrared array (its noise is off by default: the laser's own noise is real).
     local_map : LocalMapParams
-        The local map's window (SPEC: the last 2 s of motion, or the last full turn).
+        The local map's window (SPEC: the last 2 s of motion, or the last full turn);
+        by default the package's, except ``near_m`` 0.75 m: the simulator's 1.05 m
+        follows its turn rule (the team turns 0.45 m into an opening's 1.5 m cell),
+        and a logged robot keeps no such rule.
     perception : PerceptionParams
         Perception thresholds; by default the package's, except ``wall_foot_margin_m``
         0.3 m (real corridors have doors: the wall beside the robot often has an opening
@@ -131,7 +137,7 @@ class ReplayConfig:
     step_s: float = 1.0
     laser_range_m: float = 3.0
     ir: IrParams = field(default_factory=IrParams)
-    local_map: LocalMapParams = field(default_factory=LocalMapParams)
+    local_map: LocalMapParams = field(default_factory=lambda: REPLAY_LOCAL_MAP)
     perception: PerceptionParams = field(default_factory=lambda: REPLAY_PERCEPTION)
     eta: float = 0.6
     zeta: float = 0.1

@@ -41,7 +41,13 @@ from tbmap.evidence import (
 )
 from tbmap.experiments.metrics import score, step_truth
 from tbmap.experiments.outputs import STEP_COLUMNS, step_row
-from tbmap.experiments.runner import StepRecord, evidence_params, extraction_cycles, observe
+from tbmap.experiments.runner import (
+    StepRecord,
+    evidence_params,
+    extraction_cycles,
+    extraction_time_s,
+    observe,
+)
 from tbmap.fusion.messages import frame_id
 from tbmap.net.messages import PHASES, VERSION, BbaMessage, Phase, Received, Verifier, sign
 from tbmap.perception import Extraction, LocalMapParams, PerceptionParams
@@ -194,7 +200,7 @@ def plan_robot(
     params = evidence_params(scenario.evidence)
     steps = []
     for index, cycle in enumerate(cycles):
-        t = float(simulation.time_s[cycle]) + 0.2 - 1e-6  # the cycle's last sample
+        t = extraction_time_s(simulation, cycle)
         extraction = observe(scans, scan_times, t, local_map=local_map, perception=perception)
         steps.append(
             PlannedStep(

@@ -41,9 +41,10 @@ class LocalMapParams:
         *SPEC*: scans older than this much time spent moving are left out (2 s) ...
     near_m : float
         ... unless they were taken within this distance of the robot's current position
-        (0.75 m: half a 1.5 m cell). So the last turn stays in the local map while the
-        team drives on through the turn's cell, and a robot driving sees the last
-        0.75 m of its path (5 s at 0.15 m/s), not only 2 s (0.3 m), of the walls.
+        (1.05 m: the team turns 0.45 m into an opening's 1.5 m cell, see
+        ``RobotsConfig.opening_advance_m``). So the last turn stays in the local map until
+        the team has driven out of the turn's cell, and a robot driving sees the last
+        1.05 m of its path (7 s at 0.15 m/s), not only 2 s (0.3 m), of the walls.
         SPEC's "last 2 s of motion" is kept as the least; the distance is this package's
         choice, measured in the README's Perception section.
     max_window_s : float
@@ -61,7 +62,7 @@ class LocalMapParams:
 
     turn_rad: float = 2.0 * math.pi
     motion_window_s: float = 2.0
-    near_m: float = 0.75
+    near_m: float = 1.05
     max_window_s: float = 20.0
     still_speed_m_s: float = 0.01
 

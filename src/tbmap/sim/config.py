@@ -113,8 +113,10 @@ class RobotsConfig:
         (0.5 m).
     opening_advance_m : float
         After a lateral discontinuity the team drives this much further before it stops,
-        so that it turns in the opening rather than at its edge (0.75 m, half a cell;
-        0 stops at once).
+        so that it turns in the opening rather than at its edge (0.45 m; 0 stops at
+        once, where a crossing's far corners are beyond range). Measured from 0 to
+        0.75 m in the README, Simulation: 0.45 m is the best on the office loop and the
+        crossing, and the figure is bumpy between.
     rearm_m : float
         Debounce: after a 360-degree turn the rule sleeps until the team has driven this
         far (1.0 m).
@@ -134,7 +136,7 @@ class RobotsConfig:
     clearance_m: float = 0.1
     obstacle_ahead_m: float = 1.3
     discontinuity_m: float = 0.5
-    opening_advance_m: float = 0.75
+    opening_advance_m: float = 0.45
     rearm_m: float = 1.0
     odometry_drift_m_per_sqrt_m: float = 0.0
 

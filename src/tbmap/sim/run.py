@@ -233,6 +233,15 @@ class SimulationRun:
         return int(self.ranges_m.shape[2])
 
     @property
+    def cycle_s(self) -> float:
+        """Length of one high-level cycle, seconds: the span of its samples plus one."""
+        samples = int(self.sample_time_s.shape[1])
+        if samples > 1:
+            dt = float(self.sample_time_s[0, 1] - self.sample_time_s[0, 0])
+            return samples * dt
+        return float(self.time_s[1] - self.time_s[0]) if len(self) > 1 else 0.0
+
+    @property
     def scenario(self) -> Scenario:
         """The scenario the run was made from (re-parsed from the run's TOML text)."""
         with warnings.catch_warnings():
@@ -318,7 +327,7 @@ class SimulationRun:
         """
         scanning = np.concatenate([[False], np.asarray(self.mode) == SCAN, [False]])
         edges = np.flatnonzero(scanning[1:] != scanning[:-1])
-        cycle = float(self.time_s[1] - self.time_s[0]) if len(self) > 1 else 0.0
+        cycle = self.cycle_s
         return [
             (float(self.time_s[a]), float(self.time_s[b - 1]) + cycle)
             for a, b in zip(edges[::2], edges[1::2], strict=True)
