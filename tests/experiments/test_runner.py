@@ -12,6 +12,7 @@ import pytest
 from tbmap.errors import TbmapError
 from tbmap.experiments import PHASES, extraction_cycles, run_scenario
 from tbmap.sim import FusionConfig, load_scenario, run_simulation
+from tbmap.topomap import find_places
 
 SCENARIO = Path(__file__).resolve().parents[2] / "scenarios" / "paper-3-l-turn.toml"
 
@@ -62,6 +63,27 @@ def test_single_robot_baseline_sends_nothing() -> None:
 def test_bad_arguments_raise(kwargs: dict[str, object], match: str) -> None:
     with pytest.raises(TbmapError, match=match):
         run_scenario(load_scenario(SCENARIO), **kwargs)  # type: ignore[arg-type]
+
+
+def test_the_map_is_built_from_the_two_step_estimate_unless_told() -> None:
+    crossing = SCENARIO.with_name("paper-2-crossing.toml")
+    # seed 5 at default noise: the joint decision leaves a short T:ESW before the X (measured)
+    result = run_scenario(load_scenario(crossing), seed=5)
+    times = [r.time_s for r in result.records]
+    positions = np.array([[r.x_m, r.y_m] for r in result.records])
+
+    def places(estimates: list[str | None]) -> list[str]:
+        found = find_places(estimates, times_s=times, positions_m=positions, min_steps=2)
+        return [p.pattern for p in found]
+
+    two_step = places([r.estimate_two_step for r in result.records])
+    joint = places([r.estimate_joint for r in result.records])
+    assert [p.pattern for p in result.places] == two_step
+    assert two_step != joint
+    other = run_scenario(load_scenario(crossing), seed=5, map_from="joint")
+    assert [p.pattern for p in other.places] == joint
+    alone = run_scenario(load_scenario(crossing), seed=5, decision="joint")
+    assert [p.pattern for p in alone.places] == joint
 
 
 def test_the_wrong_steps_by_phase_add_up_to_the_errors() -> None:

@@ -339,7 +339,7 @@ def run_scenario(
     noise: bool = True,
     strategy: str | None = None,
     decision: Decision = "both",
-    map_from: MapFrom = "joint",
+    map_from: MapFrom | None = None,
     period_s: float = 1.0,
     perception: PerceptionParams | None = None,
     local_map: LocalMapParams | None = None,
@@ -364,8 +364,12 @@ def run_scenario(
         Instead of the scenario's ``fusion.strategy``.
     decision : {"both", "joint", "two-step"}
         Which decision procedures to run.
-    map_from : {"joint", "two-step"}
-        Which oriented estimate the topological map is built from.
+    map_from : {"joint", "two-step"}, optional
+        Which oriented estimate the topological map is built from; default the two-step
+        one (the paper's procedure, and the replay's) when it is decided, else the
+        joint one. Measured, 2 robots, default noise, seeds 0-9: maps exactly the true
+        places on the crossing 10 times from two-step estimates, 7 from joint ones; on
+        the office loop 5 and 1 (README, Topological map and experiments).
     period_s : float
         Extraction period, seconds (default 1 s); extractions also happen at the end of
         every 360-degree turn.
@@ -395,6 +399,8 @@ def run_scenario(
     if decision not in ("both", "joint", "two-step"):
         msg = f"decision must be 'both', 'joint' or 'two-step', got {decision!r}"
         raise TbmapError(msg)
+    if map_from is None:
+        map_from = "joint" if decision == "joint" else "two-step"
     if map_from not in ("joint", "two-step") or (decision != "both" and map_from != decision):
         msg = f"map_from={map_from!r} needs that decision to run (decision={decision!r})"
         raise TbmapError(msg)
