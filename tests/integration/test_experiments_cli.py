@@ -78,6 +78,8 @@ def test_run_param_sets_the_scenario_and_the_runner_and_is_recorded(tmp_path: Pa
     assert config["perception"]["corner_dist_m"] == 0.35
     assert config["robots"]["spacing_m"] == 0.3
     assert config["seed"] == 10
+    assert config["map_from"] == "two-step"
+    assert json.loads((tuned / "summary.json").read_text())["places_from"] == "two-step"
     default = json.loads((plain / "config.json").read_text())
     assert default["perception"]["corner_dist_m"] == 0.25
     assert default["local_map"] == config["local_map"]

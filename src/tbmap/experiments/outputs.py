@@ -76,8 +76,9 @@ def step_row(record: StepRecord) -> dict[str, Any]:
 def configuration(result: RunResult) -> dict[str, Any]:
     """Return the run's resolved configuration: every table with its defaults filled in.
 
-    The scenario's tables, and the runner's: the perception thresholds (``perception``)
-    and the local-map window (``local_map``).
+    The scenario's tables, and the runner's: the perception thresholds (``perception``),
+    the local-map window (``local_map``) and the estimate the places come from
+    (``map_from``).
     """
     scenario = result.scenario
     return {
@@ -93,6 +94,7 @@ def configuration(result: RunResult) -> dict[str, Any]:
         "fusion": dataclasses.asdict(scenario.fusion),
         "perception": dataclasses.asdict(result.perception),
         "local_map": dataclasses.asdict(result.local_map),
+        "map_from": result.map_from,
     }
 
 

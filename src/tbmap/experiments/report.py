@@ -123,7 +123,8 @@ def write_report(rows: Sequence[DemoRow], path: str | Path) -> Path:
             f"## {s['scenario']}, {s['robots']} robot(s)",
             "",
             f"True places: {' → '.join(s['true_places'])}  ",
-            f"Found places: {' → '.join(s['found_places']) or '(none)'}  ",
+            f"Found places ({s['places_from']} estimate): "
+            f"{' → '.join(s['found_places']) or '(none)'}  ",
             _wrong_steps(s),
             "",
             f"![timeline]({rel}/timeline.png)",

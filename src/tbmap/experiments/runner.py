@@ -176,6 +176,8 @@ class RunResult:
         The perception thresholds the robots used.
     local_map : LocalMapParams
         The local-map window the robots used.
+    map_from : {"two-step", "joint"}
+        Which oriented estimate the places were found in.
     """
 
     scenario: Scenario
@@ -195,6 +197,7 @@ class RunResult:
     elapsed_s: dict[str, float]
     perception: PerceptionParams = field(default_factory=PerceptionParams)
     local_map: LocalMapParams = field(default_factory=LocalMapParams)
+    map_from: MapFrom = "two-step"
 
     @property
     def robots(self) -> int:
@@ -242,6 +245,7 @@ class RunResult:
             "places_exact": self.comparison.exact,
             "true_places": [p.pattern for p in self.true_places],
             "found_places": [p.pattern for p in self.places],
+            "places_from": self.map_from,
             "confusion_oriented": self.accuracy_oriented.confusion,
             "confusion_type": self.accuracy_type.confusion,
             "elapsed_s": {k: round(v, 3) for k, v in self.elapsed_s.items()},
@@ -520,6 +524,7 @@ def run_scenario(
         elapsed_s=elapsed,
         perception=perception,
         local_map=local_map,
+        map_from=map_from,
     )
 
 
