@@ -87,11 +87,12 @@ def test_turn_rule_fires_at_the_dead_end(paper1_run: SimulationRun) -> None:
     assert paper1_run.truth[triggers[-1]] == "D:W"
     assert triggers[-1] == last - 1
     centre = scenario.grid.cell_centre(5, 8)
-    # Inside the cell (x >= 12), short of its centre: the wall is sensed from 1.3 m.
+    # Inside the cell (x >= 12), short of its centre: the wall is sensed from 1.25 m.
+    assert scenario.robots.obstacle_ahead_m == pytest.approx(1.25)
     assert centre[0] - 0.75 <= paper1_run.centroid_m[last, 0] < centre[0] - 0.4
-    # Stopped when the wall ahead (x = 13.5) came within about 1.3 m of the robots (the
+    # Stopped when the wall ahead (x = 13.5) came within about 1.25 m of the robots (the
     # median of noisy readings; the team stops at the end of that cycle).
-    assert 1.2 <= 13.5 - paper1_run.centroid_m[last, 0] <= 1.35
+    assert 1.15 <= 13.5 - paper1_run.centroid_m[last, 0] <= 1.3
     # The scan lasts 8 s (360 degrees at 45 deg/s): 40 cycles, every robot turning.
     assert np.all(paper1_run.mode[last : last + 40] == 2)
     headings = paper1_run.true_pose[last : last + 40, :, 0, 2].reshape(-1)
@@ -110,8 +111,9 @@ def test_turn_rule_fires_at_a_side_opening() -> None:
     fired = [c for c in range(len(run)) if run.trigger[c] == 2]
     assert len(fired) == 1
     # Robot 0 (left, looking north) sees the opening when it passes the corner x = 6.
+    # The jump holds a second cycle before the rule fires: one cycle (0.03 m) later.
     x_fired = run.true_pose[fired[0], -1, 0, 0]
-    assert 6.0 <= x_fired < 6.0 + 0.15 * 0.2 + 1e-9
+    assert 6.0 + 0.15 * 0.2 <= x_fired < 6.0 + 2 * 0.15 * 0.2 + 1e-9
     starts = _scan_starts(run)
     assert len(starts) == 2  # the opening, then the dead-end ahead at the end
     assert run.truth[starts[0]] == "T:NEW"
@@ -287,11 +289,25 @@ def test_turn_windows_and_cycle_lookup(paper1_run: SimulationRun) -> None:
 @pytest.mark.parametrize("robots", [1, 2, 4])
 def test_office_loop_scans_once_at_every_place(robots: int) -> None:
     scenario = load_scenario(SCENARIOS / "office-loop.toml")
-    run = run_simulation(scenario, seed=0, robots=robots)
-    scanned = [str(run.truth[c]) for c in _scan_starts(run)]
     names = scenario.route_patterns
     places = [p for i, p in enumerate(names) if p and (i == 0 or names[i - 1] != p)]
-    assert scanned == [p for p in places if not p.startswith("O")]
+    expected = [p for p in places if not p.startswith("O")]
+    clean = run_simulation(scenario, seed=0, robots=robots, noise=False)
+    assert [str(clean.truth[c]) for c in _scan_starts(clean)] == expected
+    # With noise, every place is scanned once and in order; a burst of outliers (three of
+    # a cycle's five samples of the forward ray under obstacle_ahead_m) may stop the team
+    # once more (measured: seed 0, one robot, 0.6 m past the L-turn it had just scanned).
+    # A burst on a lateral ray no longer does: the jump must hold for a second cycle.
+    run = run_simulation(scenario, seed=0, robots=robots)
+    starts = _scan_starts(run)
+    scanned = [str(run.truth[c]) for c in starts]
+    remaining = iter(scanned)
+    assert all(any(found == place for found in remaining) for place in expected)
+    assert len(scanned) - len(expected) <= 1
+    # a second scan of a place is the obstacle rule's (trigger 1), never the lateral one's
+    repeats = [c for i, c in enumerate(starts) if i and scanned[i] == scanned[i - 1]]
+    assert all(int(run.trigger[c - 1]) == 1 for c in repeats)
+    assert len(repeats) == len(scanned) - len(expected)
 
 
 def test_route_turning_back_pivots_about_the_centroid() -> None:

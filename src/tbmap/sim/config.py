@@ -103,11 +103,12 @@ class RobotsConfig:
         while ``(N - 1) spacing + 2 radius + 2 clearance <= cell``, else in ranks (0.1 m).
     obstacle_ahead_m : float
         Turn rule: a reading on the direction of travel closer than this stops the team
-        (1.3 m: the sensing range less a minimum segment, as SPEC's ``reach_m``; the team
-        turns as soon as the wall closing a dead-end, an L-turn or a T-junction's top is
-        sensed, about 0.2 m into that cell, instead of 0.7 m in at 0.8 m, which left it
-        blind in the cell for 4 s. Measured against 0.8, 1.1, 1.2 and 1.45 m in the
-        README, Simulation).
+        (1.25 m: the team turns as soon as the wall closing a dead-end, an L-turn or a
+        T-junction's top is sensed, about 0.25 m into that cell, instead of 0.7 m in at
+        0.8 m, which left it blind in the cell for 4 s. With noise the rule fires a
+        cycle or two early; at 1.3 m that left an L-turn's far convex corner just out of
+        range of the inner robot. Measured from 0.8 to 1.45 m in the README,
+        Simulation).
     discontinuity_m : float
         Turn rule: a lateral reading growing by more than this from one cycle to the next
         (0.5 m).
@@ -134,7 +135,7 @@ class RobotsConfig:
     sample_rate_hz: float = 25.0
     mounting_offsets_deg: tuple[float, ...] | None = None
     clearance_m: float = 0.1
-    obstacle_ahead_m: float = 1.3
+    obstacle_ahead_m: float = 1.25
     discontinuity_m: float = 0.5
     opening_advance_m: float = 0.45
     rearm_m: float = 1.0

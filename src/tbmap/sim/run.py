@@ -11,9 +11,10 @@ scans:
   the end of the cycle;
 - *lateral discontinuity*: a non-occluded ray within 20 degrees of either side whose
   cycle median (no return counted as ``max_range_m``) jumps up by more than
-  ``discontinuity_m`` from the previous driving cycle's median (the side wall drops
-  away: an opening begins); the team stops after driving ``opening_advance_m`` more (or
-  at the end of the leg, if sooner);
+  ``discontinuity_m`` from the previous driving cycle's median, and stays up at the next
+  cycle (the side wall drops away: an opening begins; a cycle in which most of a ray's
+  samples were outliers does not fire); the team stops after driving
+  ``opening_advance_m`` from where the jump began (or at the end of the leg, if sooner);
 - *debounce*: after a scan the rule sleeps until the team has driven ``rearm_m``; the
   lateral reference restarts after every scan and pivot; a jump down (the wall coming
   back at the far side of an opening, the same feature) never fires; medians over a
@@ -466,6 +467,8 @@ class _Engine:
         rearm_at = -math.inf
         pending: float | None = None
         reference: tuple[NDArray[np.float64], NDArray[np.bool_]] | None = None
+        # a lateral jump seen in one cycle, waiting for the next: (distance, base, rays)
+        candidate: tuple[float, NDArray[np.float64], NDArray[np.bool_]] | None = None
         first = 0
         while first < self.n_nominal:
             stop = min(first + _CHUNK_CYCLES, self.n_nominal)
@@ -483,15 +486,15 @@ class _Engine:
             trigger = np.zeros(stop - first, dtype=np.int8)
             driving = np.all(mode == DRIVE, axis=1).tolist()
             threshold = self.robots.discontinuity_m
-            jumps = np.zeros(stop - first, dtype=bool)
-            jumps[1:] = np.any(
-                (side[1:] - side[:-1] > threshold) & side_ok[1:] & side_ok[:-1], axis=(1, 2)
-            )
+            # per ray: its cycle median grew by more than the threshold from the cycle before
+            before = np.empty_like(side)
+            before_ok = np.empty_like(side_ok)
+            before[1:], before_ok[1:] = side[:-1], side_ok[:-1]
             if reference is not None:
-                jumps[0] = bool(
-                    np.any((side[0] - reference[0] > threshold) & side_ok[0] & reference[1])
-                )
-            jump_list = jumps.tolist()
+                before[0], before_ok[0] = reference
+            else:
+                before_ok[0] = False
+            jump_rays = (side - before > threshold) & side_ok & before_ok
             obstacle_list = obstacle.tolist()
             ends = end_distance.tolist()
             have_reference = reference is not None
@@ -499,20 +502,30 @@ class _Engine:
             for k in range(stop - first):
                 if not driving[k]:
                     have_reference = False
+                    candidate = None
                     continue
                 s_end = ends[k]
                 armed = s_end >= rearm_at
                 fire = bool(armed and obstacle_list[k])
                 if fire:
                     trigger[k] = 1
-                elif armed and pending is None and have_reference and jump_list[k]:
-                    trigger[k] = 2
-                    pending = s_end + self.robots.opening_advance_m
+                elif armed and pending is None:
+                    if candidate is not None:
+                        # the jump must hold for a second cycle: a real opening stays open,
+                        # a cycle whose samples were mostly outliers does not
+                        start_s, base, rays = candidate
+                        if bool(np.any(rays & side_ok[k] & (side[k] - base > threshold))):
+                            trigger[k] = 2
+                            pending = start_s + self.robots.opening_advance_m
+                        candidate = None
+                    if pending is None and have_reference and bool(jump_rays[k].any()):
+                        candidate = (s_end, before[k], jump_rays[k])
                 have_reference = True
                 if pending is not None and (s_end >= pending - 1e-9 or not next_drive[k]):
                     fire = True
                 if fire:
                     fired = k
+                    candidate = None
                     break
             k_last = (stop - first - 1) if fired < 0 else fired
             reference = (side[k_last], side_ok[k_last]) if have_reference else None
