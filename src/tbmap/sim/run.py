@@ -487,13 +487,11 @@ class _Engine:
             driving = np.all(mode == DRIVE, axis=1).tolist()
             threshold = self.robots.discontinuity_m
             # per ray: its cycle median grew by more than the threshold from the cycle before
-            before = np.empty_like(side)
-            before_ok = np.empty_like(side_ok)
+            before = np.zeros_like(side)
+            before_ok = np.zeros_like(side_ok)
             before[1:], before_ok[1:] = side[:-1], side_ok[:-1]
             if reference is not None:
                 before[0], before_ok[0] = reference
-            else:
-                before_ok[0] = False
             jump_rays = (side - before > threshold) & side_ok & before_ok
             obstacle_list = obstacle.tolist()
             ends = end_distance.tolist()
