@@ -371,9 +371,8 @@ def run_scenario(
     map_from : {"joint", "two-step"}, optional
         Which oriented estimate the topological map is built from; default the two-step
         one (the paper's procedure, and the replay's) when it is decided, else the
-        joint one. Measured, 2 robots, default noise, seeds 0-9: maps exactly the true
-        places on the crossing 10 times from two-step estimates, 7 from joint ones; on
-        the office loop 5 and 1 (README, Topological map and experiments).
+        joint one: the joint decision's short wrong places at half-seen crossings made
+        fewer maps exact (measured in the README, Topological map and experiments).
     period_s : float
         Extraction period, seconds (default 1 s); extractions also happen at the end of
         every 360-degree turn.
